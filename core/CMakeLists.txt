@@ -1,0 +1,31 @@
+# SPDX-License-Identifier: Apache-2.0
+# specden_core: the oneDNN engine. Sees neither OIIO nor OCIO.
+add_library(specden_core STATIC
+  arena_planner.cpp
+  conv.cpp
+  engine.cpp
+  features.cpp
+  image_stats.cpp
+  input_process.cpp
+  json.cpp
+  model.cpp
+  network.cpp
+  op.cpp
+  output_process.cpp
+  pool.cpp
+  tiling.cpp
+  transfer.cpp
+  unet.cpp
+  unet_filter.cpp
+  upsample.cpp
+  weights.cpp)
+target_compile_features(specden_core PUBLIC cxx_std_17)
+target_include_directories(specden_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+# Core headers name oneDNN types (tensors, ops); only plugin/include is public API.
+target_link_libraries(specden_core PUBLIC DNNL::dnnl OpenMP::OpenMP_CXX)
+set_target_properties(specden_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(specden_core PRIVATE -Wall -Wextra)
+
+add_executable(specden-init-model init_model_main.cpp)
+target_link_libraries(specden-init-model PRIVATE specden_core)

@@ -1,0 +1,83 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "model.h"
+
+#include "error.h"
+
+#include <cmath>
+#include <random>
+#include <set>
+
+namespace specden::core {
+
+Model Model::load(const std::string& path) { return from_weights(Weights::load(path)); }
+
+Model Model::from_weights(Weights weights)
+{
+    const std::string& src = weights.source;
+    if (weights.meta("format") != format_name)
+        SPECDEN_ERROR(src, ": format \"", weights.meta("format"), "\", expected \"", format_name, "\"");
+    const std::string& version = weights.meta("format_version");
+    if (version != std::to_string(format_version))
+        SPECDEN_ERROR(src, ": format_version \"", version, "\" is not supported (this build reads ",
+                      format_version, ")");
+    Model m;
+    try {
+        m.m_net = UNetDesc::from_json(weights.meta("network"), src + ": network");
+        m.m_features = Features::parse(weights.meta("features"));
+        m.m_transfer = parse_transfer(weights.meta("transfer"));
+    } catch (const Error& e) {
+        const std::string msg = e.what();
+        if (msg.rfind(src, 0) == 0) throw;
+        SPECDEN_ERROR(src, ": ", msg);
+    }
+    m.m_trained = weights.meta("trained") == "true";
+
+    std::set<std::string> expected;
+    for (const auto& layer : m.m_net.conv_layers(m.m_features.channels())) {
+        weights.require(layer.name + ".weight", {layer.out_channels, layer.in_channels, 3, 3});
+        weights.require(layer.name + ".bias", {layer.out_channels});
+        expected.insert(layer.name + ".weight");
+        expected.insert(layer.name + ".bias");
+    }
+    for (const auto& [name, t] : weights.tensors)
+        if (!expected.count(name))
+            SPECDEN_ERROR(src, ": unexpected tensor \"", name, "\" (not a layer of network \"",
+                          m.m_net.name, "\")");
+    m.m_weights = std::move(weights);
+    return m;
+}
+
+Model Model::untrained(const UNetDesc& net, const Features& features, TransferKind transfer,
+                       uint32_t seed)
+{
+    // std::normal_distribution differs between standard libraries; Box-Muller over
+    // mt19937 gives the same weights everywhere.
+    std::mt19937 rng(seed);
+    auto uniform = [&] { return (double(rng()) + 0.5) / 4294967296.0; };
+    auto normal = [&] {
+        return std::sqrt(-2.0 * std::log(uniform())) * std::cos(2.0 * M_PI * uniform());
+    };
+    Weights w;
+    w.source = "<untrained " + net.name + ">";
+    for (const auto& layer : net.conv_layers(features.channels())) {
+        WeightTensor k{{layer.out_channels, layer.in_channels, 3, 3}, {}};
+        const double stddev = std::sqrt(2.0 / (9.0 * layer.in_channels));  // He et al. 2015
+        k.values.resize(size_t(layer.out_channels) * layer.in_channels * 9);
+        for (float& v : k.values)
+            v = float(normal() * stddev);
+        w.tensors[layer.name + ".weight"] = std::move(k);
+        w.tensors[layer.name + ".bias"] =
+            WeightTensor{{layer.out_channels}, std::vector<float>(layer.out_channels, 0.f)};
+    }
+    w.metadata = {{"format", format_name},
+                  {"format_version", std::to_string(format_version)},
+                  {"network", net.to_json()},
+                  {"features", features.to_string()},
+                  {"transfer", name_of(transfer)},
+                  {"trained", "false"},
+                  {"provenance", "untrained: He-normal initialisation, seed " +
+                                     std::to_string(seed) + "; not fit to any data"}};
+    return from_weights(std::move(w));
+}
+
+}  // namespace specden::core

@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: Apache-2.0
+// A denoising model: a U-Net description, its input convention and its weights.
+#pragma once
+
+#include "features.h"
+#include "transfer.h"
+#include "unet.h"
+#include "weights.h"
+
+#include <cstdint>
+
+namespace specden::core {
+
+/// Weights files written by specden carry, in __metadata__ (all strings, as
+/// safetensors requires): "format" = "specden.unet", "format_version" = "1",
+/// "network" (UNetDesc JSON), "features", "transfer", "trained" ("true"/"false") and
+/// "provenance" (free text: dataset, steps, loss, scores, or how it was initialised).
+class Model {
+public:
+    static constexpr const char* format_name = "specden.unet";
+    static constexpr int format_version = 1;
+
+    /// Loads and checks a weights file: metadata, network, and that the tensors are
+    /// exactly those the network needs, with the right shapes.
+    static Model load(const std::string& path);
+    static Model from_weights(Weights weights);
+    /// He-initialised weights (fixed seed, so reproducible), marked untrained.
+    static Model untrained(const UNetDesc& net, const Features& features, TransferKind transfer,
+                           uint32_t seed);
+
+    const UNetDesc& net() const { return m_net; }
+    const Features& features() const { return m_features; }
+    TransferKind transfer() const { return m_transfer; }
+    const Weights& weights() const { return m_weights; }
+    Weights& weights() { return m_weights; }
+    bool trained() const { return m_trained; }
+    const std::string& source() const { return m_weights.source; }
+
+private:
+    UNetDesc m_net;
+    Features m_features;
+    TransferKind m_transfer = TransferKind::PU;
+    bool m_trained = false;
+    Weights m_weights;
+};
+
+}  // namespace specden::core

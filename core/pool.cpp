@@ -1,0 +1,30 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pool.h"
+
+namespace specden::core {
+
+Pool::Pool(const PoolDesc& desc, Engine& engine) : Op(desc.name)
+{
+    if (desc.src.height % 2 || desc.src.width % 2)
+        throw std::invalid_argument("layer " + m_name + ": 2x2 pool needs an even size, got " +
+                                    desc.src.to_string());
+    m_dst_desc = desc.src;
+    m_dst_desc.height /= 2;
+    m_dst_desc.width /= 2;
+    try {
+        dnnl::pooling_forward::desc pd(dnnl::prop_kind::forward_inference,
+                                       dnnl::algorithm::pooling_max, desc.src.md(),
+                                       m_dst_desc.md(), {2, 2}, {2, 2}, {0, 0}, {0, 0});
+        dnnl::primitive_attr attr;
+        attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
+        m_pd = dnnl::pooling_forward::primitive_desc(pd, attr, engine.dnnl_engine());
+    } catch (const dnnl::error& e) {
+        rethrow_dnnl(m_name, e);
+    }
+}
+
+void Pool::finalize(Engine&) { m_prim = dnnl::pooling_forward(m_pd); }
+
+void Pool::execute(Engine& engine) { execute_unary(engine, m_prim, m_pd.scratchpad_desc()); }
+
+}  // namespace specden::core

@@ -1,0 +1,125 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "unet.h"
+
+#include "error.h"
+#include "json.h"
+
+namespace specden::core {
+
+UNetDesc UNetDesc::srd()
+{
+    UNetDesc d;
+    d.name = "srd";
+    d.enc_channels = {32, 43, 57, 76, 101};
+    d.dec_channels = {76, 57, 43, 32, 32};
+    d.activation = Activation::LeakyReLU;
+    d.slope = 0.1f;
+    return d;
+}
+
+UNetDesc UNetDesc::balanced()
+{
+    UNetDesc d;
+    d.name = "balanced";
+    d.enc_channels = {32, 48, 64, 80, 96};
+    d.dec_channels = {112, 96, 64, 64, 32};
+    d.activation = Activation::ReLU;
+    return d;
+}
+
+UNetDesc UNetDesc::by_name(const std::string& name)
+{
+    if (name == "srd") return srd();
+    if (name == "balanced") return balanced();
+    SPECDEN_ERROR("unknown network \"", name, "\" (expected srd or balanced)");
+}
+
+void UNetDesc::validate() const
+{
+    if (levels() < 2 || levels() > 7)
+        SPECDEN_ERROR("network \"", name, "\": ", levels(), " levels, expected 2 to 7");
+    if (dec_channels.size() != enc_channels.size())
+        SPECDEN_ERROR("network \"", name, "\": ", dec_channels.size(), " decoder channel counts for ",
+                      levels(), " levels, expected ", levels());
+    for (int c : enc_channels)
+        if (c < 1 || c > 4096) SPECDEN_ERROR("network \"", name, "\": encoder channel count ", c);
+    for (int c : dec_channels)
+        if (c < 1 || c > 4096) SPECDEN_ERROR("network \"", name, "\": decoder channel count ", c);
+    if (out_channels < 1 || out_channels > 64)
+        SPECDEN_ERROR("network \"", name, "\": output channel count ", out_channels);
+}
+
+std::string UNetDesc::to_json() const
+{
+    auto ints = [](const std::vector<int>& v) {
+        Json::Array a;
+        for (int i : v) a.emplace_back(Json(i));
+        return Json(std::move(a));
+    };
+    const char* act = activation == Activation::ReLU        ? "relu"
+                      : activation == Activation::LeakyReLU ? "leaky_relu"
+                                                            : "none";
+    return Json(Json::Object{{"name", Json(name)},
+                             {"enc_channels", ints(enc_channels)},
+                             {"dec_channels", ints(dec_channels)},
+                             {"activation", Json(act)},
+                             {"slope", Json(double(slope))},
+                             {"linear_output", Json(linear_output)},
+                             {"out_channels", Json(out_channels)}})
+        .dump();
+}
+
+UNetDesc UNetDesc::from_json(const std::string& text, const std::string& what)
+{
+    const Json j = Json::parse(text, what);
+    auto field = [&](const char* key) -> const Json& {
+        const Json* v = j.find(key);
+        if (!v) SPECDEN_ERROR(what, ": no \"", key, "\"");
+        return *v;
+    };
+    auto ints = [&](const char* key) {
+        std::vector<int> out;
+        for (const Json& v : field(key).as_array(what + " " + key))
+            out.push_back(int(v.as_index(what + " " + key)));
+        return out;
+    };
+    UNetDesc d;
+    d.name = field("name").as_string(what + " name");
+    d.enc_channels = ints("enc_channels");
+    d.dec_channels = ints("dec_channels");
+    const std::string& act = field("activation").as_string(what + " activation");
+    if (act == "relu") d.activation = Activation::ReLU;
+    else if (act == "leaky_relu") d.activation = Activation::LeakyReLU;
+    else if (act == "none") d.activation = Activation::None;
+    else SPECDEN_ERROR(what, ": unknown activation \"", act, "\"");
+    d.slope = float(field("slope").as_number(what + " slope"));
+    d.linear_output = field("linear_output").as_bool(what + " linear_output");
+    d.out_channels = int(field("out_channels").as_index(what + " out_channels"));
+    d.validate();
+    return d;
+}
+
+namespace {
+// Tracks logical channel counts through build_unet to list its convs.
+struct ShapeRecorder {
+    std::vector<UNetDesc::ConvLayer> layers;
+    int add_conv(const std::string& name, int src, int channels, Activation, float)
+    {
+        layers.push_back({name, src, channels});
+        return channels;
+    }
+    int add_pool(const std::string&, int src) { return src; }
+    int add_upsample(const std::string&, int src) { return src; }
+    int add_concat(int a, int b) { return a + b; }
+};
+}  // namespace
+
+std::vector<UNetDesc::ConvLayer> UNetDesc::conv_layers(int in_channels) const
+{
+    validate();
+    ShapeRecorder r;
+    build_unet(r, *this, in_channels);
+    return r.layers;
+}
+
+}  // namespace specden::core

@@ -1,0 +1,156 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "unet_filter.h"
+
+#include "error.h"
+
+#include <cmath>
+#include <map>
+#include <sstream>
+
+namespace specden::core {
+
+namespace {
+
+bool overlaps(const ImageView& a, const ImageView& b)
+{
+    if (a.empty() || b.empty())
+        return false;
+    const float* a_end = a.at(a.width - 1, a.height - 1) + a.channels;
+    const float* b_end = b.at(b.width - 1, b.height - 1) + b.channels;
+    return a.data < b_end && b.data < a_end;
+}
+
+std::string op_kind(const std::string& name)
+{
+    if (name.find("conv") != std::string::npos) return "conv";
+    if (name.rfind("pool", 0) == 0) return "pool";
+    if (name.rfind("upsample", 0) == 0) return "upsample";
+    return name;
+}
+
+}  // namespace
+
+std::string FilterReport::summary() const
+{
+    std::ostringstream s;
+    s << "precision " << name_of(dtype) << ", exposure " << exposure << ", " << tile_count
+      << (tile_count == 1 ? " tile" : " tiles") << " of " << tile_width << "x" << tile_height
+      << " (overlap " << overlap_px << " px), arena " << (arena_bytes >> 20) << " MiB";
+    for (const std::string& k : kernels)
+        s << "\n  " << k;
+    return s.str();
+}
+
+UNetFilter::UNetFilter(Model model, const FilterOptions& options)
+    : m_model(std::move(model)), m_options(options), m_dtype(m_engine.resolve(options.precision))
+{
+}
+
+std::unique_ptr<Network> UNetFilter::build(int tile_width, int tile_height) const
+{
+    auto net = std::make_unique<Network>(m_engine, m_dtype, m_model.weights());
+    net->set_debug_guards(m_options.debug_guards);
+    TensorId in = net->add_input(tile_height, tile_width, m_model.features(), m_model.transfer());
+    TensorId out = build_unet(*net, m_model.net(), in);
+    net->add_output(out, m_model.transfer());
+    return net;
+}
+
+TilePlan UNetFilter::plan(int width, int height)
+{
+    if (width <= 0 || height <= 0)
+        SPECDEN_ERROR("image is ", width, "x", height, ": nothing to denoise");
+    const int align = m_model.net().alignment_px();
+    if (m_overlap_px < 0) {
+        // The receptive radius does not depend on the tile size; measure it once, on
+        // the smallest network. Half the receptive field is the radius.
+        Network probe(m_engine, m_dtype, m_model.weights());
+        TensorId in = probe.add_input(align, align, m_model.features(), m_model.transfer());
+        m_overlap_px = round_up(probe.receptive_radius_px(build_unet(probe, m_model.net(), in)), align);
+    }
+    int tw, th;
+    if (m_options.tile_px > 0) {
+        tw = th = std::max(round_up(m_options.tile_px, align), 2 * m_overlap_px + align);
+    } else {
+        std::tie(tw, th) = choose_tile_size(width, height, m_overlap_px, align,
+                                            m_options.max_memory_bytes, [&](int w, int h) {
+                                                return build(w, h)->plan();
+                                            });
+    }
+    return plan_tiles(width, height, tw, th, m_overlap_px, align);
+}
+
+FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, int nthreads)
+{
+    ThreadCountGuard threads(nthreads);
+    const int width = in.color.width, height = in.color.height;
+    if (out.width != width || out.height != height)
+        SPECDEN_ERROR("output is ", out.width, "x", out.height, " but colour is ", width, "x", height);
+
+    FilterReport report;
+    report.dtype = m_dtype;
+    const Features& f = m_model.features();
+    report.color_non_finite = count_non_finite(in.color);
+    if (f.albedo && !in.albedo.empty()) report.albedo_non_finite = count_non_finite(in.albedo);
+    if (f.normal && !in.normal.empty()) report.normal_non_finite = count_non_finite(in.normal);
+    if (f.depth && !in.depth.empty()) report.depth_non_finite = count_non_finite(in.depth);
+
+    InputScale scale;
+    scale.exposure = m_options.exposure > 0 ? m_options.exposure : auto_exposure(in.color);
+    if (!std::isfinite(scale.exposure) || scale.exposure <= 0)
+        SPECDEN_ERROR("exposure ", scale.exposure, " is not a positive finite number");
+    if (f.depth && !in.depth.empty()) {
+        const float d = max_depth(in.depth);
+        scale.depth_scale = d > 0 ? 1.f / d : 1.f;
+    }
+    report.exposure = scale.exposure;
+
+    const TilePlan tiles = plan(width, height);
+    if (!m_network || m_net_width != tiles.tile_width || m_net_height != tiles.tile_height) {
+        m_network.reset();  // free the old arena before allocating the new one
+        m_network = build(tiles.tile_width, tiles.tile_height);
+        m_network->finalize();
+        m_net_width = tiles.tile_width;
+        m_net_height = tiles.tile_height;
+    }
+    Network& net = *m_network;
+
+    // Tiles read colour around their core; writing into it in place would feed
+    // denoised pixels to the next tile, so an aliased output goes through a buffer.
+    std::vector<float> staging;
+    ImageView dst = out;
+    if (overlaps(out, in.color) || overlaps(out, in.albedo) || overlaps(out, in.normal) ||
+        overlaps(out, in.depth)) {
+        staging.resize(size_t(width) * height * 3);
+        dst = ImageView::packed(staging.data(), width, height, 3);
+    }
+    net.input().set_images(in, scale);
+    net.output().set_image(dst, scale.exposure);
+    for (const Tile& t : tiles.tiles) {
+        net.input().set_tile(t.src_x, t.src_y);
+        net.output().set_tile(t.src_x, t.src_y, t.core);
+        net.execute();
+    }
+    if (!staging.empty())
+        for (int y = 0; y < height; ++y)
+            for (int x = 0; x < width; ++x)
+                std::copy_n(dst.at(x, y), 3, out.at(x, y));
+
+    report.tile_width = tiles.tile_width;
+    report.tile_height = tiles.tile_height;
+    report.tile_count = int(tiles.tiles.size());
+    report.overlap_px = tiles.overlap_px;
+    report.arena_bytes = net.arena_byte_size();
+    report.flops = net.flops() * report.tile_count;
+    report.executed_flops = net.executed_flops() * report.tile_count;
+    std::map<std::string, std::map<std::string, int>> kinds;
+    for (const auto& op : net.ops())
+        if (op->name() != "input" && op->name() != "output")
+            ++kinds[op_kind(op->name())][op->impl_info()];
+    for (const auto& [kind, impls] : kinds)
+        for (const auto& [impl, n] : impls)
+            report.kernels.push_back(kind + ": " + impl + " (" + std::to_string(n) + ")");
+    return report;
+}
+
+}  // namespace specden::core

@@ -1,0 +1,76 @@
+// SPDX-License-Identifier: Apache-2.0
+// Runs a model over whole images of any size, tile by tile.
+#pragma once
+
+#include "engine.h"
+#include "image_stats.h"
+#include "model.h"
+#include "network.h"
+#include "tiling.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace specden::core {
+
+struct FilterOptions {
+    Precision precision = Precision::Auto;
+    /// Multiplies colour before the transfer function; 0 means automatic (from colour).
+    float exposure = 0.f;
+    /// Cap on the network's working memory (activations and scratch), which sets the
+    /// tile size. Weights and the caller's images come on top.
+    size_t max_memory_bytes = size_t(1024) << 20;
+    /// Forces a square tile of this many pixels (rounded up to the alignment); 0 = auto.
+    int tile_px = 0;
+    bool debug_guards = false;  ///< NaN-filled arena with guard bytes (tests)
+};
+
+struct FilterReport {
+    DataType dtype = DataType::F32;
+    float exposure = 1.f;
+    int tile_width = 0, tile_height = 0, tile_count = 0, overlap_px = 0;
+    size_t arena_bytes = 0;
+    double flops = 0;           ///< logical FLOPs of all tiles (includes overlap)
+    double executed_flops = 0;  ///< FLOPs of the padded channels the kernels ran
+    NonFiniteCount color_non_finite, albedo_non_finite, normal_non_finite, depth_non_finite;
+    /// Distinct implementations per op kind, e.g. "conv: brg:avx512_core_bf16 (16)".
+    std::vector<std::string> kernels;
+
+    int64_t non_finite_total() const
+    {
+        return color_non_finite.total() + albedo_non_finite.total() +
+               normal_non_finite.total() + depth_non_finite.total();
+    }
+    /// One paragraph for logs and --info.
+    std::string summary() const;
+};
+
+class UNetFilter {
+public:
+    UNetFilter(Model model, const FilterOptions& options);
+
+    const Model& model() const { return m_model; }
+    const FilterOptions& options() const { return m_options; }
+
+    /// Denoises `in` into RGB of `out` (same size; may alias the colour input).
+    /// The network for a tile size is built once and kept for the next frame.
+    /// `nthreads` 0 uses all cores.
+    FilterReport execute(const InputImages& in, const ImageView& out, int nthreads = 0);
+
+    /// The tiling this filter would use for an image, without running it.
+    TilePlan plan(int width, int height);
+
+private:
+    std::unique_ptr<Network> build(int tile_width, int tile_height) const;
+
+    Model m_model;
+    FilterOptions m_options;
+    mutable Engine m_engine;
+    DataType m_dtype;
+    std::unique_ptr<Network> m_network;
+    int m_net_width = 0, m_net_height = 0;
+    int m_overlap_px = -1;
+};
+
+}  // namespace specden::core

@@ -1,0 +1,38 @@
+// SPDX-License-Identifier: Apache-2.0
+// An OpenColorIO config and the processors specden needs from it.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace specden::ocio {
+
+/// Which config to use: an explicit path, else $OCIO, else the one specden ships
+/// (OCIO 2.1 has no built-in configs).
+std::string resolve_config_path(const std::string& explicit_path);
+
+class ColorConfig {
+public:
+    /// Throws specden::Error naming the config file when it is missing or invalid.
+    explicit ColorConfig(const std::string& path = {});
+    ~ColorConfig();
+    ColorConfig(ColorConfig&&) noexcept;
+    ColorConfig& operator=(ColorConfig&&) noexcept;
+
+    const std::string& path() const { return m_path; }
+    bool has_color_space(const std::string& name) const;
+    std::vector<std::string> color_space_names() const;
+
+    /// Converts packed RGB floats in place from one colour space to another with
+    /// OCIO's CPU processor. Errors name the config and both colour spaces.
+    void convert(float* rgb, long width, long height, const std::string& dst_space,
+                 const std::string& src_space) const;
+
+private:
+    struct Impl;
+    std::string m_path;
+    std::unique_ptr<Impl> m_impl;
+};
+
+}  // namespace specden::ocio

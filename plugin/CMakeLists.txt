@@ -1,0 +1,23 @@
+# SPDX-License-Identifier: Apache-2.0
+# specden: the public library (ImageBufAlgo-style calls) and the specden command.
+add_library(specden STATIC denoise.cpp aov.cpp)
+add_library(specden::specden ALIAS specden)
+target_compile_features(specden PUBLIC cxx_std_17)
+target_include_directories(specden
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(specden PUBLIC OpenImageIO::OpenImageIO PRIVATE specden_core specden_ocio)
+target_compile_definitions(specden PRIVATE
+  SPECDEN_INSTALL_MODELS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/specden/models"
+  SPECDEN_SOURCE_MODELS_DIR="${SPECDEN_SOURCE_MODELS_DIR}")
+target_compile_options(specden PRIVATE -Wall -Wextra)
+
+add_executable(specden_cli cli/main.cpp cli/chain.cpp)
+set_target_properties(specden_cli PROPERTIES OUTPUT_NAME specden)
+target_include_directories(specden_cli PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(specden_cli PRIVATE specden specden_core OpenImageIO::OpenImageIO)
+target_compile_options(specden_cli PRIVATE -Wall -Wextra)
+
+install(TARGETS specden_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${SPECDEN_SOURCE_MODELS_DIR}/ DESTINATION ${SPECDEN_MODELS_INSTALL_DIR}
+        FILES_MATCHING PATTERN "*.safetensors")

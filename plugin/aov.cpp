@@ -1,0 +1,103 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "plugin/aov.h"
+
+#include "core/error.h"
+
+#include <OpenImageIO/strutil.h>
+
+namespace specden {
+
+namespace {
+
+// Candidate channel sets, most specific first. pbrt-v4 writes Albedo.*, Ns.*, P.Z;
+// Cycles writes "Denoising Albedo.*", "Denoising Normal.*", "Denoising Depth.Z";
+// Arnold and V-Ray use N, Z and their own albedo names; Mitsuba uses albedo, nn.
+const std::vector<std::vector<std::string>>& candidates(AovKind k)
+{
+    static const std::vector<std::vector<std::string>> color = {
+        {"R", "G", "B"}, {"rgba.R", "rgba.G", "rgba.B"}, {"Combined.R", "Combined.G", "Combined.B"},
+        {"beauty.R", "beauty.G", "beauty.B"}};
+    static const std::vector<std::vector<std::string>> albedo = {
+        {"Albedo.R", "Albedo.G", "Albedo.B"},
+        {"albedo.R", "albedo.G", "albedo.B"},
+        {"Denoising Albedo.R", "Denoising Albedo.G", "Denoising Albedo.B"},
+        {"diffuse_albedo.R", "diffuse_albedo.G", "diffuse_albedo.B"},
+        {"VRayDiffuseFilter.R", "VRayDiffuseFilter.G", "VRayDiffuseFilter.B"}};
+    static const std::vector<std::vector<std::string>> normal = {
+        {"Ns.X", "Ns.Y", "Ns.Z"},
+        {"N.X", "N.Y", "N.Z"},
+        {"Normal.X", "Normal.Y", "Normal.Z"},
+        {"normal.X", "normal.Y", "normal.Z"},
+        {"Denoising Normal.X", "Denoising Normal.Y", "Denoising Normal.Z"},
+        {"nn.X", "nn.Y", "nn.Z"},
+        {"N.R", "N.G", "N.B"},
+        {"VRayNormals.X", "VRayNormals.Y", "VRayNormals.Z"}};
+    static const std::vector<std::vector<std::string>> depth = {
+        {"P.Z"}, {"Z"}, {"depth.Z"}, {"Depth.Z"}, {"depth"}, {"Denoising Depth.Z"}, {"Depth.V"},
+        {"VRayZDepth.Z"}};
+    switch (k) {
+    case AovKind::Color: return color;
+    case AovKind::Albedo: return albedo;
+    case AovKind::Normal: return normal;
+    case AovKind::Depth: return depth;
+    }
+    return color;
+}
+
+}  // namespace
+
+const char* name_of(AovKind k)
+{
+    switch (k) {
+    case AovKind::Color: return "colour";
+    case AovKind::Albedo: return "albedo";
+    case AovKind::Normal: return "normal";
+    case AovKind::Depth: return "depth";
+    }
+    return "?";
+}
+
+int channel_count(AovKind k) { return k == AovKind::Depth ? 1 : 3; }
+
+std::string channel_list(const OIIO::ImageSpec& spec)
+{
+    std::string s;
+    for (int c = 0; c < spec.nchannels; ++c)
+        s += (c ? ", " : "") + std::string(spec.channel_name(c));
+    return s;
+}
+
+std::vector<int> find_aov_channels(const OIIO::ImageSpec& spec, AovKind kind,
+                                   const std::string& names, std::string* tried)
+{
+    std::vector<std::vector<std::string>> sets;
+    if (!names.empty()) {
+        std::vector<std::string> explicit_set;
+        for (auto n : OIIO::Strutil::splits(names, ","))
+            explicit_set.push_back(std::string(OIIO::Strutil::strip(n)));
+        if (int(explicit_set.size()) != channel_count(kind))
+            SPECDEN_ERROR(name_of(kind), " channels \"", names, "\": expected ",
+                          channel_count(kind), " names");
+        sets.push_back(explicit_set);
+    } else {
+        sets = candidates(kind);
+    }
+    if (tried)
+        tried->clear();
+    for (const auto& set : sets) {
+        std::vector<int> idx;
+        for (const auto& n : set) {
+            int c = spec.channelindex(n);
+            if (c < 0)
+                break;
+            idx.push_back(c);
+        }
+        if (idx.size() == set.size())
+            return idx;
+        if (tried)
+            *tried += (tried->empty() ? "\"" : ", \"") + OIIO::Strutil::join(set, ",") + "\"";
+    }
+    return {};
+}
+
+}  // namespace specden

@@ -1,0 +1,266 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "chain.h"
+
+#include "core/error.h"
+#include "specden/denoise.h"
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/strutil.h>
+#include <OpenImageIO/sysutil.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <unistd.h>
+
+namespace specden::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Modifier {
+    std::string name, type, default_value, help;
+};
+
+using Modifiers = std::map<std::string, std::string>;
+
+struct State {
+    std::vector<OIIO::ImageBuf> stack;
+    std::vector<std::string> inputs;  // canonical paths of files read
+    Aux aux;
+    int threads = 0;
+    int max_memory_mb = 1024;
+    int tile = 0;
+    bool info = false, inplace = false;
+};
+
+struct Command {
+    std::string name;
+    int nargs;
+    std::string args_help, help;
+    std::vector<Modifier> modifiers;
+    std::function<void(State&, const std::vector<std::string>&, const Modifiers&)> run;
+};
+
+int to_int(const std::string& cmd, const std::string& what, const std::string& v)
+{
+    if (!OIIO::Strutil::string_is_int(v))
+        SPECDEN_ERROR(cmd, ": ", what, " \"", v, "\" is not an integer");
+    return OIIO::Strutil::stoi(v);
+}
+
+float to_float(const std::string& cmd, const std::string& what, const std::string& v)
+{
+    char* end = nullptr;
+    float f = std::strtof(v.c_str(), &end);
+    if (v.empty() || *end != '\0')
+        SPECDEN_ERROR(cmd, ": ", what, " \"", v, "\" is not a number");
+    return f;
+}
+
+OIIO::ImageBuf pop(State& s, const std::string& cmd)
+{
+    if (s.stack.empty())
+        SPECDEN_ERROR(cmd, ": needs an image, but none has been read (give an input file first)");
+    OIIO::ImageBuf top = std::move(s.stack.back());
+    s.stack.pop_back();
+    return top;
+}
+
+OIIO::ImageBuf read_image(State& s, const std::string& path)
+{
+    if (!fs::exists(path))
+        SPECDEN_ERROR(path, ": no such file");
+    OIIO::ImageBuf buf(path);
+    if (!buf.read(0, 0, true, OIIO::TypeDesc::FLOAT))
+        SPECDEN_ERROR(path, ": cannot read: ", buf.geterror());
+    std::error_code ec;
+    s.inputs.push_back(fs::weakly_canonical(path, ec).string());
+    return buf;
+}
+
+void write_image(State& s, const std::vector<std::string>& args, const Modifiers& m)
+{
+    const std::string& path = args[0];
+    std::error_code ec;
+    const std::string canonical = fs::weakly_canonical(path, ec).string();
+    for (const auto& in : s.inputs)
+        if (in == canonical && !s.inplace)
+            SPECDEN_ERROR("-o ", path, ": this is an input file; refusing to overwrite it "
+                          "(give --inplace to allow)");
+    if (s.stack.empty())
+        SPECDEN_ERROR("-o ", path, ": no image to write");
+    OIIO::ImageBuf& img = s.stack.back();
+    if (m.count("datatype")) {
+        OIIO::TypeDesc t(m.at("datatype"));
+        if (t == OIIO::TypeUnknown)
+            SPECDEN_ERROR("-o: unknown datatype \"", m.at("datatype"), "\" (e.g. half, float)");
+        img.set_write_format(t);
+    }
+    if (m.count("compression"))
+        img.specmod().attribute("compression", m.at("compression"));
+    // Write beside the target, then rename: a failure never leaves a partial file
+    // and never damages one already there.
+    const fs::path target(path);
+    const std::string tmp =
+        (target.parent_path() / ("." + target.filename().string() + ".tmp" +
+                                 std::to_string(::getpid()) + target.extension().string()))
+            .string();
+    if (!img.write(tmp)) {
+        std::remove(tmp.c_str());
+        SPECDEN_ERROR(path, ": cannot write: ", img.geterror());
+    }
+    fs::rename(tmp, path, ec);
+    if (ec) {
+        std::remove(tmp.c_str());
+        SPECDEN_ERROR(path, ": cannot rename temporary file into place: ", ec.message());
+    }
+    std::printf("specden: wrote %s\n", path.c_str());
+}
+
+void denoise_command(State& s, const std::vector<std::string>&, const Modifiers& m)
+{
+    OIIO::ImageBuf color = pop(s, "--denoise");
+    Options opt;
+    opt.max_memory_mb = s.max_memory_mb;
+    opt.tile = s.tile;
+    if (m.count("model")) opt.model = m.at("model");
+    if (m.count("precision")) opt.precision = m.at("precision");
+    if (m.count("exposure")) opt.exposure = to_float("--denoise", "exposure", m.at("exposure"));
+    if (m.count("maxmem")) opt.max_memory_mb = to_int("--denoise", "maxmem", m.at("maxmem"));
+    if (m.count("tile")) opt.tile = to_int("--denoise", "tile", m.at("tile"));
+    Report report;
+    OIIO::ImageBuf out;
+    if (!denoise(out, color, s.aux, opt, {}, s.threads, &report))
+        SPECDEN_ERROR("--denoise: ", out.geterror());
+    if (s.info)
+        std::printf("%s\n", report.summary.c_str());
+    else if (report.non_finite > 0 || !report.model_trained) {
+        // Say what was replaced or untrained even when quiet: nothing is silent.
+        for (const auto& line : OIIO::Strutil::splits(report.summary, "\n"))
+            if (OIIO::Strutil::starts_with(line, "warning:"))
+                std::fprintf(stderr, "specden: %s\n", std::string(line).c_str());
+        if (!report.model_trained)
+            std::fprintf(stderr, "specden: warning: the model's weights are untrained\n");
+    }
+    s.aux = {};
+    s.stack.push_back(std::move(out));
+}
+
+const std::vector<Command>& commands()
+{
+    static const std::vector<Command> table = {
+        {"--albedo", 1, "FILE", "Albedo image for the next --denoise", {},
+         [](State& s, const auto& a, const auto&) { s.aux.albedo = read_image(s, a[0]); }},
+        {"--normal", 1, "FILE", "Normal image for the next --denoise", {},
+         [](State& s, const auto& a, const auto&) { s.aux.normal = read_image(s, a[0]); }},
+        {"--depth", 1, "FILE", "Depth image for the next --denoise", {},
+         [](State& s, const auto& a, const auto&) { s.aux.depth = read_image(s, a[0]); }},
+        {"--denoise", 0, "", "Denoise the top image (AOVs found in it unless given)",
+         {{"model", "path", "models/srd.safetensors", "weights file"},
+          {"precision", "auto|fp32|bf16", "auto", "compute precision"},
+          {"exposure", "float", "0 (auto)", "exposure applied before the network"},
+          {"maxmem", "MiB", "1024", "cap on the network's working memory"},
+          {"tile", "px", "0 (auto)", "force a square tile size"}},
+         denoise_command},
+        {"-o", 1, "FILE", "Write the top image (temporary file, then rename)",
+         {{"datatype", "type", "input's", "pixel type: half, float, ..."},
+          {"compression", "name", "input's", "e.g. zip, piz, dwaa, none"}},
+         write_image},
+        {"--threads", 1, "N", "Threads (0 = all cores)", {},
+         [](State& s, const auto& a, const auto&) { s.threads = to_int("--threads", "N", a[0]); }},
+        {"--maxmem", 1, "MiB", "Default memory cap for --denoise", {},
+         [](State& s, const auto& a, const auto&) { s.max_memory_mb = to_int("--maxmem", "MiB", a[0]); }},
+        {"--tile", 1, "PX", "Default tile size for --denoise", {},
+         [](State& s, const auto& a, const auto&) { s.tile = to_int("--tile", "PX", a[0]); }},
+        {"--info", 0, "", "Print what each --denoise did (precision, tiles, kernels)", {},
+         [](State& s, const auto&, const auto&) { s.info = true; }},
+        {"--inplace", 0, "", "Allow -o to overwrite an input file", {},
+         [](State& s, const auto&, const auto&) { s.inplace = true; }},
+    };
+    return table;
+}
+
+Modifiers parse_modifiers(const Command& cmd, const std::string& text)
+{
+    Modifiers m;
+    if (text.empty())
+        return m;
+    for (auto part : OIIO::Strutil::splits(text, ":")) {
+        auto eq = part.find('=');
+        if (eq == std::string::npos)
+            SPECDEN_ERROR(cmd.name, ": modifier \"", part, "\" needs the form name=value");
+        std::string key(part.substr(0, eq)), value(part.substr(eq + 1));
+        bool known = false;
+        std::string valid;
+        for (const auto& mod : cmd.modifiers) {
+            known |= mod.name == key;
+            valid += (valid.empty() ? "" : ", ") + mod.name;
+        }
+        if (!known)
+            SPECDEN_ERROR(cmd.name, ": unknown modifier \"", key, "\" (valid: ",
+                          valid.empty() ? "none" : valid, ")");
+        m[key] = value;
+    }
+    return m;
+}
+
+}  // namespace
+
+std::string help_text()
+{
+    std::string s =
+        "specden -- removes the colour noise of spectral Monte Carlo renders\n\n"
+        "Usage: specden [INPUT | COMMAND[:mod=val...] ARGS]...\n"
+        "Reads left to right like oiiotool: an input file pushes an image, commands act\n"
+        "on the top image. Example: specden render.exr --denoise -o clean.exr\n\n";
+    for (const auto& c : commands()) {
+        s += "  " + c.name + (c.args_help.empty() ? "" : " " + c.args_help);
+        s += std::string(std::max<size_t>(2, 22 - std::min<size_t>(20, s.size() - s.rfind('\n') - 1)), ' ');
+        s += c.help + "\n";
+        for (const auto& m : c.modifiers)
+            s += "      :" + m.name + "=" + m.type + "  " + m.help + " (default " + m.default_value + ")\n";
+    }
+    return s;
+}
+
+int run_chain(const std::vector<std::string>& args)
+{
+    if (args.empty()) {
+        std::fputs(help_text().c_str(), stderr);
+        return 2;
+    }
+    State s;
+    for (size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        if (a == "-h" || a == "--help") {
+            std::fputs(help_text().c_str(), stdout);
+            return 0;
+        }
+        if (a.size() < 2 || a[0] != '-') {
+            s.stack.push_back(read_image(s, a));
+            continue;
+        }
+        const auto colon = a.find(':');
+        const std::string name = a.substr(0, colon);
+        const Command* cmd = nullptr;
+        for (const auto& c : commands())
+            if (c.name == name)
+                cmd = &c;
+        if (!cmd)
+            SPECDEN_ERROR("unknown command \"", name, "\" (see specden --help)");
+        const Modifiers mods =
+            parse_modifiers(*cmd, colon == std::string::npos ? "" : a.substr(colon + 1));
+        if (i + size_t(cmd->nargs) >= args.size() && cmd->nargs > 0)
+            SPECDEN_ERROR(cmd->name, ": needs ", cmd->nargs, " argument(s): ", cmd->args_help);
+        std::vector<std::string> cargs(args.begin() + long(i) + 1,
+                                       args.begin() + long(i) + 1 + cmd->nargs);
+        i += size_t(cmd->nargs);
+        cmd->run(s, cargs, mods);
+    }
+    return 0;
+}
+
+}  // namespace specden::cli

@@ -1,0 +1,80 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file denoise.h
+/// specden's library entry points, in the shape of OIIO's ImageBufAlgo:
+///  - each function has a `dst`-first form returning bool, and a form returning a new
+///    ImageBuf; the returning form wraps the other;
+///  - errors never throw: they are recorded on `dst` (dst.has_error(), dst.geterror());
+///  - `roi = {}` means the whole colour image; `nthreads = 0` means all cores;
+///  - `dst` receives a copy of `color` over the ROI with R, G, B denoised, so the
+///    input's other channels (AOVs) and metadata are kept.
+#pragma once
+
+#include <OpenImageIO/imagebuf.h>
+
+#include <memory>
+#include <string>
+
+namespace specden {
+
+/// Auxiliary feature images. Each may be left uninitialised: then its channels are
+/// looked for in the colour image (multi-layer EXRs from pbrt-v4 carry them).
+struct Aux {
+    OIIO::ImageBuf albedo;
+    OIIO::ImageBuf normal;
+    OIIO::ImageBuf depth;
+    /// Explicit channel names, comma separated ("Albedo.R,Albedo.G,Albedo.B"), that
+    /// override discovery; they refer to the aux image if given, else to colour.
+    std::string color_channels, albedo_channels, normal_channels, depth_channels;
+};
+
+struct Options {
+    /// Weights file; empty = the shipped srd model.
+    std::string model;
+    /// "auto" (bf16 where the CPU has it), "fp32" or "bf16".
+    std::string precision = "auto";
+    /// Exposure applied before the network; 0 = automatic.
+    float exposure = 0.f;
+    /// Cap on the network's working memory in MiB; it sets the tile size.
+    int max_memory_mb = 1024;
+    /// Force a square tile size in pixels; 0 = automatic.
+    int tile = 0;
+};
+
+/// What a run did: precision, tiling, kernels, non-finite inputs. One paragraph.
+struct Report {
+    std::string summary;
+    long long non_finite = 0;
+    bool model_trained = false;
+};
+
+/// Denoises `color` (with `aux`) into `dst`. Returns false with the error on `dst`.
+bool denoise(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& aux = {},
+             const Options& opt = {}, OIIO::ROI roi = {}, int nthreads = 0,
+             Report* report = nullptr);
+OIIO::ImageBuf denoise(const OIIO::ImageBuf& color, const Aux& aux = {}, const Options& opt = {},
+                       OIIO::ROI roi = {}, int nthreads = 0, Report* report = nullptr);
+
+/// Path of a shipped model by name ("srd"): $SPECDEN_MODELS, then the install
+/// location, then the source tree. Returns the first that exists, else the install path.
+std::string shipped_model_path(const std::string& name);
+
+/// Loads a model once and denoises many frames, for hosts that run per frame.
+class Denoiser {
+public:
+    explicit Denoiser(const Options& opt = {});
+    ~Denoiser();
+    Denoiser(Denoiser&&) noexcept;
+    Denoiser& operator=(Denoiser&&) noexcept;
+
+    /// False (with error()) if the model could not be loaded.
+    bool ok() const;
+    const std::string& error() const;
+    bool run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& aux = {},
+             OIIO::ROI roi = {}, int nthreads = 0, Report* report = nullptr);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> m_impl;
+};
+
+}  // namespace specden

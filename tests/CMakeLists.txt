@@ -1,0 +1,32 @@
+# SPDX-License-Identifier: Apache-2.0
+# specden_tests: doctest cases, each registered with ctest.
+include(${doctest_DIR}/doctest.cmake)
+
+add_executable(specden_tests
+  main.cpp
+  reference/naive.cpp
+  arena_planner_test.cpp
+  denoise_test.cpp
+  network_test.cpp
+  tiling_test.cpp
+  ops_test.cpp
+  transfer_test.cpp
+  weights_test.cpp
+  ${PROJECT_SOURCE_DIR}/plugin/cli/chain.cpp)
+target_include_directories(specden_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
+target_link_libraries(specden_tests PRIVATE specden specden_core specden_ocio doctest::doctest)
+target_compile_definitions(specden_tests PRIVATE
+  SPECDEN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  SPECDEN_TEST_MODEL="${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors")
+doctest_discover_tests(specden_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_FOUND)
+  add_test(NAME "weights: shipped model reads by the safetensors rules (python)"
+           COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/read_safetensors.py
+                   ${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors)
+endif()
+add_test(NAME "ocio: shipped config passes ociocheck"
+         COMMAND ociocheck --iconfig ${PROJECT_SOURCE_DIR}/ocio/config/specden.ocio)
+set_tests_properties("ocio: shipped config passes ociocheck" PROPERTIES
+  PASS_REGULAR_EXPRESSION "Validation[^\n]*\n[ ]*passed" FAIL_REGULAR_EXPRESSION "ERROR")

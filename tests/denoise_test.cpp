@@ -1,0 +1,174 @@
+// SPDX-License-Identifier: Apache-2.0
+// The library call and the command on real fixtures: results, and bad input.
+#include "plugin/cli/chain.h"
+#include "core/error.h"
+#include "specden/denoise.h"
+
+#include <OpenImageIO/imagebufalgo.h>
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+namespace fs = std::filesystem;
+using namespace specden;
+
+namespace {
+
+const std::string fixture = std::string(SPECDEN_TEST_DATA) + "/glass64_spp0016.exr";
+const std::string model = SPECDEN_TEST_MODEL;
+
+Options test_options()
+{
+    Options o;
+    o.model = model;
+    return o;
+}
+
+std::string file_bytes(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+/// A scratch folder per test, emptied first.
+std::string scratch(const std::string& name)
+{
+    fs::path p = fs::temp_directory_path() / ("specden_test_" + name);
+    fs::remove_all(p);
+    fs::create_directories(p);
+    return p.string();
+}
+
+std::string run_error(const std::vector<std::string>& args)
+{
+    try {
+        cli::run_chain(args);
+    } catch (const std::exception& e) {
+        return e.what();
+    }
+    return "no error";
+}
+
+}  // namespace
+
+TEST_CASE("denoise: keeps size, AOV channels and metadata; writes finite RGB")
+{
+    OIIO::ImageBuf src(fixture);
+    Report report;
+    OIIO::ImageBuf dst;
+    REQUIRE_MESSAGE(denoise(dst, src, {}, test_options(), {}, 0, &report), dst.geterror());
+    CHECK(dst.spec().width == 64);
+    CHECK(dst.spec().nchannels == src.spec().nchannels);
+    CHECK(dst.spec().get_int_attribute("samplesPerPixel") == 16);
+    OIIO::ImageBufAlgo::CompareResults aov =
+        OIIO::ImageBufAlgo::compare(OIIO::ImageBufAlgo::channels(dst, 3, {3, 4, 5}),
+                                    OIIO::ImageBufAlgo::channels(src, 3, {3, 4, 5}), 0, 0);
+    CHECK(aov.maxerror == 0.0);
+    auto stats = OIIO::ImageBufAlgo::computePixelStats(dst);
+    for (int c = 0; c < 3; ++c)
+        CHECK(stats.nancount[c] + stats.infcount[c] == 0);
+    CHECK(report.summary.find("srd") != std::string::npos);
+    CHECK(report.non_finite == 0);
+}
+
+TEST_CASE("denoise: NaN and Inf inputs are processed, counted and reported")
+{
+    OIIO::ImageBuf src(fixture);
+    src.read(0, 0, true, OIIO::TypeDesc::FLOAT);
+    float bad[3] = {NAN, INFINITY, 1.f};
+    src.setpixel(3, 4, bad, 3);
+    src.setpixel(10, 11, bad, 3);
+    Report report;
+    OIIO::ImageBuf dst = denoise(src, {}, test_options(), {}, 0, &report);
+    REQUIRE_FALSE(dst.has_error());
+    CHECK(report.non_finite == 4);
+    CHECK(report.summary.find("2 NaN and 2 Inf") != std::string::npos);
+    auto stats = OIIO::ImageBufAlgo::computePixelStats(dst);
+    CHECK(stats.nancount[0] + stats.infcount[1] == 0);
+}
+
+TEST_CASE("denoise: a 1x1 image and an ROI work; a Denoiser runs many frames")
+{
+    OIIO::ImageBuf src(fixture);
+    OIIO::ImageBuf one = denoise(src, {}, test_options(), OIIO::ROI(5, 6, 7, 8));
+    REQUIRE_MESSAGE(!one.has_error(), one.geterror());
+    CHECK(one.roi().width() == 1);
+    Denoiser d(test_options());
+    REQUIRE(d.ok());
+    OIIO::ImageBuf a, b;
+    CHECK(d.run(a, src));
+    CHECK(d.run(b, src));
+    CHECK(OIIO::ImageBufAlgo::compare(a, b, 0, 0).maxerror == 0.0);
+}
+
+TEST_CASE("denoise: missing channels, mismatched AOVs and bad models are errors on dst")
+{
+    OIIO::ImageBuf src(fixture);
+    OIIO::ImageBuf rgb_only = OIIO::ImageBufAlgo::channels(src, 3, {0, 1, 2});
+    OIIO::ImageBuf dst;
+    CHECK_FALSE(denoise(dst, rgb_only, {}, test_options()));
+    const std::string err = dst.geterror();  // geterror() clears the error
+    CAPTURE(err);
+    CHECK(err.find("no albedo channels (tried \"Albedo.R,Albedo.G,Albedo.B\"") != std::string::npos);
+    CHECK(err.find("found R, G, B") != std::string::npos);
+
+    Aux aux;
+    aux.albedo = OIIO::ImageBufAlgo::resize(OIIO::ImageBufAlgo::channels(src, 3, {3, 4, 5}), "",
+                                            0, OIIO::ROI(0, 32, 0, 32));
+    OIIO::ImageBuf dst2;
+    CHECK_FALSE(denoise(dst2, src, aux, test_options()));
+    CHECK(dst2.geterror().find("does not cover") != std::string::npos);
+
+    Options bad = test_options();
+    bad.model = "missing.safetensors";
+    OIIO::ImageBuf dst3;
+    CHECK_FALSE(denoise(dst3, src, {}, bad));
+    CHECK(dst3.geterror().find("missing.safetensors") != std::string::npos);
+
+    bad = test_options();
+    bad.precision = "fp64";
+    OIIO::ImageBuf dst4;
+    CHECK_FALSE(denoise(dst4, src, {}, bad));
+    CHECK(dst4.geterror().find("\"fp64\"") != std::string::npos);
+}
+
+TEST_CASE("command: a chain denoises and writes; bad input fails and loses nothing")
+{
+    const std::string dir = scratch("cli");
+    const std::string out = dir + "/out.exr";
+    const std::string m = ":model=" + model;
+    CHECK(cli::run_chain({fixture, "--denoise" + m, "-o", out}) == 0);
+    CHECK(OIIO::ImageBuf(out).spec().nchannels == 13);
+
+    CHECK(run_error({dir + "/none.exr", "--denoise" + m, "-o", out}).find("none.exr: no such file") !=
+          std::string::npos);
+    CHECK(run_error({fixture, "--denoise:colour=1", "-o", out}).find("unknown modifier \"colour\"") !=
+          std::string::npos);
+    CHECK(run_error({fixture, "--frobnicate"}).find("unknown command \"--frobnicate\"") !=
+          std::string::npos);
+    CHECK(run_error({fixture, "--denoise:tile=abc" + m}).find("\"abc\" is not an integer") !=
+          std::string::npos);
+
+    // Refuses to overwrite an input; the file is unchanged.
+    fs::copy_file(fixture, dir + "/in.exr");
+    const std::string before = file_bytes(dir + "/in.exr");
+    CHECK(run_error({dir + "/in.exr", "--denoise" + m, "-o", dir + "/in.exr"}).find("--inplace") !=
+          std::string::npos);
+    CHECK(file_bytes(dir + "/in.exr") == before);
+
+    // A corrupt model leaves the existing output untouched.
+    const std::string previous = file_bytes(out);
+    std::ofstream(dir + "/bad.safetensors") << "not a model";
+    CHECK(run_error({fixture, "--denoise:model=" + dir + "/bad.safetensors", "-o", out})
+              .find("bad.safetensors") != std::string::npos);
+    CHECK(file_bytes(out) == previous);
+
+    // An unwritable path fails and leaves no temporary file behind.
+    CHECK(run_error({fixture, "--denoise" + m, "-o", dir + "/no/such/dir/out.exr"}).find("cannot write") !=
+          std::string::npos);
+    size_t files = 0;
+    for (auto& e : fs::recursive_directory_iterator(dir)) files += e.is_regular_file();
+    CHECK(files == 3);  // out.exr, in.exr, bad.safetensors
+}

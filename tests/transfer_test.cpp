@@ -1,0 +1,96 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "core/error.h"
+#include "core/image_stats.h"
+#include "core/input_process.h"
+#include "core/json.h"
+#include "core/transfer.h"
+#include "test_util.h"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <limits>
+
+using namespace specden;
+
+TEST_CASE("transfer: PU and log invert, are monotone, symmetric and bounded")
+{
+    for (auto kind : {core::TransferKind::PU, core::TransferKind::Log}) {
+        core::TransferFunction tf(kind);
+        CAPTURE(core::name_of(kind));
+        float prev = -2.f;
+        for (float y : {-100.f, -1.f, -1e-3f, 0.f, 1e-6f, 1e-3f, 0.03f, 0.5f, 1.f, 10.f, 1000.f, 65504.f}) {
+            float x = tf.forward(y);
+            CHECK(x > prev);
+            prev = x;
+            CHECK(std::fabs(x) <= 1.f + 1e-6f);
+            CHECK(tf.forward(-y) == doctest::Approx(-x));
+            CHECK(tf.inverse(x) == doctest::Approx(y).epsilon(1e-4).scale(1e-6));
+        }
+        CHECK(tf.forward(65504.f) == doctest::Approx(1.f));
+        CHECK(std::isfinite(tf.inverse(5.f)));  // outside the domain: clamped, not Inf
+    }
+}
+
+TEST_CASE("input statistics: auto exposure, depth range and non-finite counts")
+{
+    std::vector<float> rgb(32 * 32 * 3, 0.5f);
+    auto v = core::ImageView::packed(rgb.data(), 32, 32, 3);
+    CHECK(core::auto_exposure(v) == doctest::Approx(0.18f / 0.5f));
+    rgb[0] = NAN;
+    rgb[4] = std::numeric_limits<float>::infinity();
+    rgb[7] = -std::numeric_limits<float>::infinity();
+    core::NonFiniteCount n = core::count_non_finite(v);
+    CHECK(n.nan == 1);
+    CHECK(n.inf == 2);
+    std::vector<float> black(16 * 16 * 3, 0.f);
+    CHECK(core::auto_exposure(core::ImageView::packed(black.data(), 16, 16, 3)) == 1.f);
+    std::vector<float> depth = {0.f, 3.f, NAN, 7.5f};
+    CHECK(core::max_depth(core::ImageView::packed(depth.data(), 2, 2, 1)) == 7.5f);
+}
+
+TEST_CASE("input process: maps each feature to the network's range and zero-pads")
+{
+    core::Engine engine;
+    const int block = engine.channel_block();
+    core::InputProcessDesc d;
+    d.features = core::Features::all();
+    d.transfer = core::TransferKind::Linear;
+    d.dst = {core::round_up(10, block), 4, 4, core::DataType::F32, block};
+    core::InputProcess op(d);
+    std::vector<float> color = {2.f, NAN, -1.f}, albedo = {1.5f, -0.5f, 0.25f},
+                       normal = {-1.f, 0.f, 1.f}, depth = {5.f};
+    core::InputImages in;
+    in.color = core::ImageView::packed(color.data(), 1, 1, 3);
+    in.albedo = core::ImageView::packed(albedo.data(), 1, 1, 3);
+    in.normal = core::ImageView::packed(normal.data(), 1, 1, 3);
+    in.depth = core::ImageView::packed(depth.data(), 1, 1, 1);
+    test::TensorBuffer buf(d.dst);
+    op.bind({}, {d.dst, buf.ptr()}, nullptr);
+    op.set_images(in, {2.f, 1.f / 10.f});
+    op.set_tile(0, 0);
+    op.execute(engine);
+    const float want[10] = {4.f, 0.f, -2.f, 1.f, 0.f, 0.25f, 0.f, 0.5f, 1.f, 0.5f};
+    for (int c = 0; c < 10; ++c) {
+        CAPTURE(c);
+        CHECK(buf.get(c, 0, 0) == doctest::Approx(want[c]));
+    }
+    for (int c = 0; c < d.dst.channels; ++c) {
+        CHECK(buf.get(c, 3, 3) == 0.f);  // outside the 1x1 image
+        if (c >= 10) CHECK(buf.get(c, 0, 0) == 0.f);  // padded channels
+    }
+}
+
+TEST_CASE("json: parses and writes the safetensors subset, rejects malformed text")
+{
+    auto j = core::Json::parse(R"({"a":[1,2.5,-3e2],"b":{"c":"x\"y\u00e9"},"d":true,"e":null})", "t");
+    CHECK(j.find("a")->as_array("a")[2].as_number("") == -300.0);
+    CHECK(j.find("b")->find("c")->as_string("") == "x\"y\xc3\xa9");
+    CHECK(core::Json::parse(j.dump(), "again").dump() == j.dump());
+    for (const char* bad : {"{", "{\"a\":}", "[1,]", "{\"a\":1}x", "\"\\q\"", "{\"a\":1,\"a\":2}"}) {
+        CAPTURE(bad);
+        CHECK_THROWS_AS(core::Json::parse(bad, "t"), Error);
+    }
+    CHECK_THROWS_WITH(core::Json::parse("[1]", "hdr").as_object("hdr"),
+                      doctest::Contains("hdr: expected an object, found an array"));
+}
