@@ -1,1 +1,5 @@
-#
+# SPDX-License-Identifier: Apache-2.0
+# Benchmarks: built with the project (and in CI), run by hand, never timed in tests.
+add_executable(bench_inference bench_inference.cpp)
+target_include_directories(bench_inference PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(bench_inference PRIVATE specden_core)

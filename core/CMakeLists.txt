@@ -26,6 +26,9 @@ target_include_directories(specden_core PUBLIC
 target_link_libraries(specden_core PUBLIC DNNL::dnnl OpenMP::OpenMP_CXX)
 set_target_properties(specden_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(specden_core PRIVATE -Wall -Wextra)
+# Lets GCC call glibc's vector expf/logf/powf (libmvec) in the transfer loops. The
+# file sees only finite values: NaN and Inf are replaced before it.
+set_source_files_properties(transfer.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math")
 
 add_executable(specden-init-model init_model_main.cpp)
 target_link_libraries(specden-init-model PRIVATE specden_core)

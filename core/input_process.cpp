@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace specden::core {
 
@@ -56,40 +57,60 @@ void InputProcess::execute(Engine&)
     const Features& f = m_desc.features;
     const int image_w = m_images.color.width, image_h = m_images.color.height;
     const bool bf16 = d.dtype == DataType::BF16;
+    // The image part of this tile's row; the rest of the row stays 0.
+    const int x0 = std::max(0, -m_src_x), x1 = std::min(d.width, image_w - m_src_x);
 
-#pragma omp parallel for schedule(static)
-    for (int ty = 0; ty < d.height; ++ty) {
-        float values[32];
-        const int y = m_src_y + ty;
-        for (int tx = 0; tx < d.width; ++tx) {
-            const int x = m_src_x + tx;
-            std::fill(values, values + d.channels, 0.f);
-            if (x >= 0 && y >= 0 && x < image_w && y < image_h) {
-                int c = 0;
-                const float* p = m_images.color.at(x, y);
-                for (int i = 0; i < 3; ++i)
-                    values[c++] = m_transfer.forward(finite_or_zero(p[i]) * m_scale.exposure);
-                if (f.albedo) {
-                    p = m_images.albedo.at(x, y);
+#pragma omp parallel
+    {
+        // One tensor row, pixel-interleaved with the padded channel count, so that
+        // each channel block is 16 contiguous values to convert and store.
+        const int cp = d.channels;
+        std::vector<float> row(size_t(d.width) * cp);
+        std::vector<float> color(size_t(d.width) * 3);
+#pragma omp for schedule(static)
+        for (int ty = 0; ty < d.height; ++ty) {
+            const int y = m_src_y + ty;
+            std::fill(row.begin(), row.end(), 0.f);
+            if (y >= 0 && y < image_h && x0 < x1) {
+                const int n = x1 - x0;
+                for (int tx = x0; tx < x1; ++tx) {
+                    const float* p = m_images.color.at(m_src_x + tx, y);
                     for (int i = 0; i < 3; ++i)
-                        values[c++] = clamp01(finite_or_zero(p[i]));
+                        color[size_t(tx - x0) * 3 + i] = finite_or_zero(p[i]) * m_scale.exposure;
                 }
-                if (f.normal) {
-                    p = m_images.normal.at(x, y);
+                m_transfer.forward_n(color.data(), n * 3);
+                for (int tx = x0; tx < x1; ++tx) {
+                    const int x = m_src_x + tx;
+                    float* v = &row[size_t(tx) * cp];
+                    int c = 0;
                     for (int i = 0; i < 3; ++i)
-                        values[c++] = clamp01(finite_or_zero(p[i]) * 0.5f + 0.5f);
+                        v[c++] = color[size_t(tx - x0) * 3 + i];
+                    if (f.albedo) {
+                        const float* p = m_images.albedo.at(x, y);
+                        for (int i = 0; i < 3; ++i)
+                            v[c++] = clamp01(finite_or_zero(p[i]));
+                    }
+                    if (f.normal) {
+                        const float* p = m_images.normal.at(x, y);
+                        for (int i = 0; i < 3; ++i)
+                            v[c++] = clamp01(finite_or_zero(p[i]) * 0.5f + 0.5f);
+                    }
+                    if (f.depth)
+                        v[c++] = clamp01(finite_or_zero(*m_images.depth.at(x, y)) * m_scale.depth_scale);
                 }
-                if (f.depth)
-                    values[c++] = clamp01(finite_or_zero(*m_images.depth.at(x, y)) *
-                                          m_scale.depth_scale);
             }
-            for (int c = 0; c < d.channels; ++c) {
-                size_t o = d.offset(c, ty, tx);
-                if (bf16)
-                    static_cast<uint16_t*>(m_dst.data)[o] = bf16_from_float(values[c]);
-                else
-                    static_cast<float*>(m_dst.data)[o] = values[c];
-            }
+            for (int cb = 0; cb < cp; cb += d.block)
+                for (int tx = 0; tx < d.width; ++tx) {
+                    const float* v = &row[size_t(tx) * cp + cb];
+                    const size_t o = d.offset(cb, ty, tx);
+                    if (bf16) {
+                        uint16_t* out = static_cast<uint16_t*>(m_dst.data) + o;
+                        for (int j = 0; j < d.block; ++j)
+                            out[j] = bf16_from_float(v[j]);
+                    } else {
+                        std::copy_n(v, d.block, static_cast<float*>(m_dst.data) + o);
+                    }
+                }
         }
     }
 }

@@ -82,8 +82,10 @@ TensorId Network::add_conv(const std::string& name, TensorId src, int dst_channe
     d.bias = &m_weights.require(name + ".bias", {dst_channels}).values;
     TensorInfo info;
     info.segments = {dst_channels};
-    info.radius_px = s.radius_px + s.scale;
+    // Neighbours i-1 and i+1 reach one tensor pixel, `scale` input pixels, further.
     info.scale = s.scale;
+    info.reach_left_px = s.reach_left_px + s.scale;
+    info.reach_right_px = s.reach_right_px + s.scale;
     return add_op(std::make_unique<Conv>(d, m_engine), {src}, info);
 }
 
@@ -92,8 +94,10 @@ TensorId Network::add_pool(const std::string& name, TensorId src)
     const TensorInfo& s = m_tensors.at(src);
     TensorInfo info;
     info.segments = s.segments;
-    info.radius_px = s.radius_px + s.scale;
+    // Output j reads source pixels 2j and 2j+1: one source pixel more to the right.
     info.scale = s.scale * 2;
+    info.reach_left_px = s.reach_left_px;
+    info.reach_right_px = s.reach_right_px + s.scale;
     return add_op(std::make_unique<Pool>(PoolDesc{name, s.desc}, m_engine), {src}, info);
 }
 
@@ -103,9 +107,11 @@ TensorId Network::add_upsample(const std::string& name, TensorId src)
     SPECDEN_CHECK(s.scale >= 2);
     TensorInfo info;
     info.segments = s.segments;
+    // Output j reads source pixel floor(j/2), which starts up to one output pixel
+    // to the left of 2j's position.
     info.scale = s.scale / 2;
-    // A nearest upsample can shift a pixel's footprint by up to one coarse pixel.
-    info.radius_px = s.radius_px + s.scale;
+    info.reach_left_px = s.reach_left_px + info.scale;
+    info.reach_right_px = s.reach_right_px;
     return add_op(std::make_unique<Upsample>(UpsampleDesc{name, s.desc}, m_engine), {src}, info);
 }
 
@@ -123,8 +129,9 @@ TensorId Network::add_concat(TensorId a, TensorId b)
     v.desc.channels = ta.desc.channels + tb.desc.channels;
     v.segments = ta.segments;
     v.segments.insert(v.segments.end(), tb.segments.begin(), tb.segments.end());
-    v.radius_px = std::max(ta.radius_px, tb.radius_px);
     v.scale = ta.scale;
+    v.reach_left_px = std::max(ta.reach_left_px, tb.reach_left_px);
+    v.reach_right_px = std::max(ta.reach_right_px, tb.reach_right_px);
     v.parts[0] = a;
     v.parts[1] = b;
     v.last_use = std::max(ta.last_use, tb.last_use);

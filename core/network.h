@@ -8,6 +8,7 @@
 #include "output_process.h"
 #include "weights.h"
 
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -36,8 +37,13 @@ public:
     void add_output(TensorId src, TransferKind transfer);
 
     const TensorDesc& desc(TensorId id) const { return m_tensors.at(id).desc; }
-    /// Conservative radius in input pixels of the region that influences one pixel.
-    int receptive_radius_px(TensorId id) const { return m_tensors.at(id).radius_px; }
+    /// How far, in input pixels, the inputs that influence a pixel of `id` reach
+    /// beyond that pixel on either side (the larger side): half the receptive field.
+    int receptive_radius_px(TensorId id) const
+    {
+        const TensorInfo& t = m_tensors.at(id);
+        return std::max(t.reach_left_px, t.reach_right_px - (t.scale - 1));
+    }
 
     /// Plans the arena; returns the bytes of arena plus the shared oneDNN scratchpad.
     size_t plan();
@@ -61,8 +67,10 @@ private:
         std::vector<int> segments;  // logical channels of each padded segment
         int producer = -1;          // op index; -1 for a concat view
         int last_use = -1;
-        int radius_px = 0;
+        // Pixel i of the tensor depends on input pixels
+        // [scale*i - reach_left_px, scale*i + reach_right_px].
         int scale = 1;              // input pixels per tensor pixel
+        int reach_left_px = 0, reach_right_px = 0;
         TensorId parent = -1;       // concat view this tensor is part of
         TensorId parts[2] = {-1, -1};
         int block = -1;             // planner block

@@ -4,6 +4,8 @@
 #include "bf16.h"
 #include "error.h"
 
+#include <vector>
+
 namespace specden::core {
 
 OutputProcess::OutputProcess(const OutputProcessDesc& desc)
@@ -34,17 +36,27 @@ void OutputProcess::execute(Engine&)
 {
     const TensorDesc& s = m_desc.src;
     const bool bf16 = s.dtype == DataType::BF16;
-#pragma omp parallel for schedule(static)
-    for (int y = m_core.y0; y < m_core.y1; ++y)
-        for (int x = m_core.x0; x < m_core.x1; ++x) {
-            float* p = m_image.at(x, y);
-            for (int c = 0; c < 3; ++c) {
-                size_t o = s.offset(c, y - m_src_y, x - m_src_x);
-                float v = bf16 ? float_from_bf16(static_cast<const uint16_t*>(m_srcs[0].data)[o])
-                               : static_cast<const float*>(m_srcs[0].data)[o];
-                p[c] = m_transfer.inverse(v) * m_inv_exposure;
+    const int n = m_core.width();
+#pragma omp parallel
+    {
+        std::vector<float> row(size_t(n) * 3);
+#pragma omp for schedule(static)
+        for (int y = m_core.y0; y < m_core.y1; ++y) {
+            for (int i = 0; i < n; ++i)
+                for (int c = 0; c < 3; ++c) {
+                    const size_t o = s.offset(c, y - m_src_y, m_core.x0 + i - m_src_x);
+                    row[size_t(i) * 3 + c] =
+                        bf16 ? float_from_bf16(static_cast<const uint16_t*>(m_srcs[0].data)[o])
+                             : static_cast<const float*>(m_srcs[0].data)[o];
+                }
+            m_transfer.inverse_n(row.data(), n * 3);
+            for (int i = 0; i < n; ++i) {
+                float* p = m_image.at(m_core.x0 + i, y);
+                for (int c = 0; c < 3; ++c)
+                    p[c] = row[size_t(i) * 3 + c] * m_inv_exposure;
             }
         }
+    }
 }
 
 }  // namespace specden::core

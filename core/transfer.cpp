@@ -6,6 +6,10 @@
 #include <algorithm>
 #include <cmath>
 
+// Everything the vector loops call is inlined into each target clone; a call left
+// out of line would be compiled for the baseline ISA only.
+#define SPECDEN_INLINE __attribute__((always_inline)) inline
+
 namespace specden::core {
 
 namespace {
@@ -25,22 +29,23 @@ constexpr float pu_x0 = 2.23151711e-03f;
 constexpr float pu_x1 = 3.70974749e-01f;
 constexpr float hdr_max = 65504.f;  // largest half float
 
-float pu_forward(float y)
+// Branchless forms of the three segments so that the loops below vectorise; the
+// arguments of pow and log are kept positive, as fast math assumes finite results.
+SPECDEN_INLINE float pu_forward(float y)
 {
-    if (y <= pu_y0)
-        return pu_a * y;
-    if (y <= pu_y1)
-        return pu_b * std::pow(y, pu_c) + pu_d;
-    return pu_e * std::log(y + pu_f) + pu_g;
+    const float lin = pu_a * y;
+    const float mid = pu_b * std::pow(std::max(y, pu_y0), pu_c) + pu_d;
+    const float top = pu_e * std::log(y + pu_f) + pu_g;
+    return y <= pu_y0 ? lin : (y <= pu_y1 ? mid : top);
 }
 
-float pu_inverse(float x)
+SPECDEN_INLINE float pu_inverse(float x)
 {
-    if (x <= pu_x0)
-        return x / pu_a;
-    if (x <= pu_x1)
-        return std::pow((x - pu_d) / pu_b, 1.f / pu_c);
-    return std::exp((x - pu_g) / pu_e) - pu_f;
+    const float lin = x / pu_a;
+    const float mid = std::pow(std::max((x - pu_d) / pu_b, 1e-30f), 1.f / pu_c);
+    // exp as exp2: GCC 12 emits libmvec's AVX-512 exp2f but not its expf here.
+    const float top = std::exp2((x - pu_g) * (1.4426950409f / pu_e)) - pu_f;
+    return x <= pu_x0 ? lin : (x <= pu_x1 ? mid : top);
 }
 
 float raw_forward(TransferKind k, float y)
@@ -78,21 +83,90 @@ TransferFunction::TransferFunction(TransferKind kind)
 {
 }
 
+// Values go through the loops in blocks of a fixed 16, padded with zeros, so that
+// every value takes the same vector code: with a scalar tail, a pixel could round
+// differently in two tiles (vector and scalar powf differ in the last bit), and
+// tiled output would no longer equal untiled output exactly.
+constexpr int block_n = 16;
+
+// One clone per vector width, chosen at load time, so that a portable build still
+// runs AVX-512 loops where the CPU has them.
+#define SPECDEN_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+
+namespace {
+
+template <class F>
+SPECDEN_INLINE void for_blocks(float* v, int n, F&& f)
+{
+    for (int start = 0; start < n; start += block_n) {
+        alignas(64) float b[block_n] = {};
+        const int m = std::min(block_n, n - start);
+        std::copy_n(v + start, m, b);
+        f(b);
+        std::copy_n(b, m, v + start);
+    }
+}
+
+}  // namespace
+
+SPECDEN_VECTOR_CLONES void TransferFunction::forward_n(float* v, int n) const
+{
+    const float norm = m_norm;
+    switch (m_kind) {
+    case TransferKind::Linear: return;
+    case TransferKind::PU:
+        return for_blocks(v, n, [&](float* b) __attribute__((always_inline)) {
+#pragma omp simd
+            for (int i = 0; i < block_n; ++i) {
+                const float a = std::min(std::fabs(b[i]), hdr_max);
+                b[i] = std::copysign(pu_forward(a) * norm, b[i]);
+            }
+        });
+    case TransferKind::Log:
+        return for_blocks(v, n, [&](float* b) __attribute__((always_inline)) {
+#pragma omp simd
+            for (int i = 0; i < block_n; ++i) {
+                const float a = std::min(std::fabs(b[i]), hdr_max);
+                b[i] = std::copysign(std::log1p(a) * norm, b[i]);
+            }
+        });
+    }
+}
+
+SPECDEN_VECTOR_CLONES void TransferFunction::inverse_n(float* v, int n) const
+{
+    const float rcp_norm = 1.f / m_norm;
+    switch (m_kind) {
+    case TransferKind::Linear: return;
+    case TransferKind::PU:
+        return for_blocks(v, n, [&](float* b) __attribute__((always_inline)) {
+#pragma omp simd
+            for (int i = 0; i < block_n; ++i) {
+                const float a = std::min(std::fabs(b[i]), 1.f) * rcp_norm;
+                b[i] = std::copysign(std::max(pu_inverse(a), 0.f), b[i]);
+            }
+        });
+    case TransferKind::Log:
+        return for_blocks(v, n, [&](float* b) __attribute__((always_inline)) {
+#pragma omp simd
+            for (int i = 0; i < block_n; ++i) {
+                const float a = std::min(std::fabs(b[i]), 1.f) * rcp_norm;
+                b[i] = std::copysign(std::max(std::expm1(a), 0.f), b[i]);
+            }
+        });
+    }
+}
+
 float TransferFunction::forward(float linear) const
 {
-    if (m_kind == TransferKind::Linear)
-        return linear;
-    float a = std::min(std::fabs(linear), hdr_max);
-    return std::copysign(raw_forward(m_kind, a) * m_norm, linear);
+    forward_n(&linear, 1);
+    return linear;
 }
 
 float TransferFunction::inverse(float encoded) const
 {
-    if (m_kind == TransferKind::Linear)
-        return encoded;
-    float a = std::min(std::fabs(encoded), 1.f) / m_norm;
-    float y = m_kind == TransferKind::PU ? pu_inverse(a) : std::expm1(a);
-    return std::copysign(std::max(y, 0.f), encoded);
+    inverse_n(&encoded, 1);
+    return encoded;
 }
 
 }  // namespace specden::core

@@ -22,11 +22,17 @@ public:
     explicit TransferFunction(TransferKind kind = TransferKind::PU);
 
     TransferKind kind() const { return m_kind; }
-    /// Network space from linear radiance (already exposed).
+    /// Network space from finite linear radiance (already exposed).
     float forward(float linear) const;
     /// Linear radiance from network space; clamps to the domain [-1, 1] of forward()
     /// first, so that a network output outside it cannot produce Inf.
     float inverse(float encoded) const;
+
+    /// The same on `n` contiguous values, in place. These are the definitions (the
+    /// scalar forms call them): their loops vectorise, which matters because the
+    /// input and output stages otherwise spend ~15% of a 720p frame in powf/logf.
+    void forward_n(float* values, int n) const;
+    void inverse_n(float* values, int n) const;
 
 private:
     TransferKind m_kind;

@@ -62,8 +62,8 @@ TilePlan UNetFilter::plan(int width, int height)
         SPECDEN_ERROR("image is ", width, "x", height, ": nothing to denoise");
     const int align = m_model.net().alignment_px();
     if (m_overlap_px < 0) {
-        // The receptive radius does not depend on the tile size; measure it once, on
-        // the smallest network. Half the receptive field is the radius.
+        // The receptive radius (half the receptive field) does not depend on the tile
+        // size; measure it once, on the smallest network.
         Network probe(m_engine, m_dtype, m_model.weights());
         TensorId in = probe.add_input(align, align, m_model.features(), m_model.transfer());
         m_overlap_px = round_up(probe.receptive_radius_px(build_unet(probe, m_model.net(), in)), align);

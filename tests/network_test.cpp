@@ -132,6 +132,23 @@ TEST_CASE("network: the srd architecture matches the naive forward pass")
     CHECK(reference::normalised_mse(got, crop_rgb(want, s.width, s.height)) < 1e-10);
 }
 
+TEST_CASE("network: receptive radius follows conv, pool, upsample and concat exactly")
+{
+    // By hand, per level k of a U-Net with L levels, the encoder reaches 2^k (conv) and
+    // pools add 2^(k-1) on the right; the decoder adds 2 * 2^k (two convs) and the
+    // upsample 2^k on the left. For L = 5 both sides come to 94 px, for L = 3 to 22 px.
+    for (auto [levels, radius] : {std::pair{3, 22}, std::pair{5, 94}}) {
+        CAPTURE(levels);
+        const core::UNetDesc desc = small_unet(levels);
+        const core::Model model = core::Model::untrained(desc, core::Features::all(),
+                                                         core::TransferKind::PU, 1);
+        core::Engine engine;
+        core::Network net(engine, DataType::F32, model.weights());
+        core::TensorId in = net.add_input(16, 16, model.features(), model.transfer());
+        CHECK(net.receptive_radius_px(core::build_unet(net, desc, in)) == radius);
+    }
+}
+
 TEST_CASE("tiling: tiled output equals untiled output, seams included")
 {
     const core::UNetDesc desc = small_unet(3);
