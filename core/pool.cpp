@@ -3,7 +3,7 @@
 
 namespace specden::core {
 
-Pool::Pool(const PoolDesc& desc, Engine& engine) : Op(desc.name)
+Pool::Pool(const PoolDesc& desc, Engine& engine) : PrimitiveOp(desc.name)
 {
     if (desc.src.height % 2 || desc.src.width % 2)
         throw std::invalid_argument("layer " + m_name + ": 2x2 pool needs an even size, got " +
@@ -22,9 +22,5 @@ Pool::Pool(const PoolDesc& desc, Engine& engine) : Op(desc.name)
         rethrow_dnnl(m_name, e);
     }
 }
-
-void Pool::finalize(Engine&) { m_prim = dnnl::pooling_forward(m_pd); }
-
-void Pool::execute(Engine& engine) { execute_unary(engine, m_prim, m_pd.scratchpad_desc()); }
 
 }  // namespace specden::core

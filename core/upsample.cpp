@@ -3,7 +3,7 @@
 
 namespace specden::core {
 
-Upsample::Upsample(const UpsampleDesc& desc, Engine& engine) : Op(desc.name)
+Upsample::Upsample(const UpsampleDesc& desc, Engine& engine) : PrimitiveOp(desc.name)
 {
     m_dst_desc = desc.src;
     m_dst_desc.height *= 2;
@@ -19,9 +19,5 @@ Upsample::Upsample(const UpsampleDesc& desc, Engine& engine) : Op(desc.name)
         rethrow_dnnl(m_name, e);
     }
 }
-
-void Upsample::finalize(Engine&) { m_prim = dnnl::resampling_forward(m_pd); }
-
-void Upsample::execute(Engine& engine) { execute_unary(engine, m_prim, m_pd.scratchpad_desc()); }
 
 }  // namespace specden::core

@@ -140,7 +140,9 @@ TEST_CASE("command: a chain denoises and writes; bad input fails and loses nothi
     const std::string out = dir + "/out.exr";
     const std::string m = ":model=" + model;
     CHECK(cli::run_chain({fixture, "--denoise" + m, "-o", out}) == 0);
-    CHECK(OIIO::ImageBuf(out).spec().nchannels == 13);
+    OIIO::ImageBuf written(out);
+    CHECK(written.spec().nchannels == 13);
+    CHECK(written.spec().format == OIIO::TypeDesc::HALF);  // the input's pixel type
 
     CHECK(run_error({dir + "/none.exr", "--denoise" + m, "-o", out}).find("none.exr: no such file") !=
           std::string::npos);

@@ -145,6 +145,8 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
         if (!report.model_trained)
             std::fprintf(stderr, "specden: warning: the model's weights are untrained\n");
     }
+    // Keep the file's own pixel type (often half) unless -o:datatype says otherwise.
+    out.set_write_format(color.nativespec().format);
     s.aux = {};
     s.stack.push_back(std::move(out));
 }
