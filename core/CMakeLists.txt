@@ -8,6 +8,7 @@ add_library(specden_core STATIC
   image_stats.cpp
   input_process.cpp
   json.cpp
+  metrics.cpp
   model.cpp
   network.cpp
   op.cpp

@@ -1,14 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "color_config.h"
+#include "color_config_impl.h"
 
 #include "core/error.h"
 
-#include <OpenColorIO/OpenColorIO.h>
-
 #include <cstdlib>
 #include <fstream>
-
-namespace OCIO = OCIO_NAMESPACE;
 
 namespace specden::ocio {
 
@@ -18,12 +14,10 @@ std::string resolve_config_path(const std::string& explicit_path)
         return explicit_path;
     if (const char* env = std::getenv("OCIO"); env && *env)
         return env;
-    return SPECDEN_DEFAULT_OCIO_CONFIG;
+    if (std::ifstream(SPECDEN_INSTALL_OCIO_CONFIG))
+        return SPECDEN_INSTALL_OCIO_CONFIG;
+    return SPECDEN_SOURCE_OCIO_CONFIG;
 }
-
-struct ColorConfig::Impl {
-    OCIO::ConstConfigRcPtr config;
-};
 
 ColorConfig::ColorConfig(const std::string& path)
     : m_path(resolve_config_path(path)), m_impl(std::make_unique<Impl>())
@@ -55,25 +49,32 @@ std::vector<std::string> ColorConfig::color_space_names() const
     return names;
 }
 
+OCIO::ConstCPUProcessorRcPtr cpu_processor(const ColorConfig& config, const std::string& dst_space,
+                                           const std::string& src_space)
+{
+    for (const std::string* s : {&src_space, &dst_space})
+        if (!config.has_color_space(*s)) {
+            std::string known;
+            for (const auto& n : config.color_space_names())
+                known += (known.empty() ? "" : ", ") + n;
+            SPECDEN_ERROR(config.path(), ": unknown colour space \"", *s, "\" (config has ", known, ")");
+        }
+    try {
+        return config.impl()
+            .config->getProcessor(src_space.c_str(), dst_space.c_str())
+            ->getDefaultCPUProcessor();
+    } catch (const OCIO::Exception& e) {
+        SPECDEN_ERROR(config.path(), ": OCIO cannot convert \"", src_space, "\" to \"", dst_space,
+                      "\": ", e.what());
+    }
+}
+
 void ColorConfig::convert(float* rgb, long width, long height, const std::string& dst_space,
                           const std::string& src_space) const
 {
-    for (const std::string* s : {&src_space, &dst_space})
-        if (!has_color_space(*s)) {
-            std::string known;
-            for (const auto& n : color_space_names())
-                known += (known.empty() ? "" : ", ") + n;
-            SPECDEN_ERROR(m_path, ": unknown colour space \"", *s, "\" (config has ", known, ")");
-        }
-    try {
-        auto processor = m_impl->config->getProcessor(src_space.c_str(), dst_space.c_str());
-        auto cpu = processor->getDefaultCPUProcessor();
-        OCIO::PackedImageDesc desc(rgb, width, height, 3);
-        cpu->apply(desc);
-    } catch (const OCIO::Exception& e) {
-        SPECDEN_ERROR(m_path, ": OCIO cannot convert \"", src_space, "\" to \"", dst_space,
-                      "\": ", e.what());
-    }
+    auto cpu = cpu_processor(*this, dst_space, src_space);
+    OCIO::PackedImageDesc desc(rgb, width, height, 3);
+    cpu->apply(desc);
 }
 
 }  // namespace specden::ocio

@@ -9,7 +9,7 @@
 namespace specden::ocio {
 
 /// Which config to use: an explicit path, else $OCIO, else the one specden ships
-/// (OCIO 2.1 has no built-in configs).
+/// (installed, else in the source tree; OCIO 2.1 has no built-in configs).
 std::string resolve_config_path(const std::string& explicit_path);
 
 class ColorConfig {
@@ -29,8 +29,11 @@ public:
     void convert(float* rgb, long width, long height, const std::string& dst_space,
                  const std::string& src_space) const;
 
-private:
+    /// The OCIO objects, for the other ocio/ sources (color_config_impl.h).
     struct Impl;
+    const Impl& impl() const { return *m_impl; }
+
+private:
     std::string m_path;
     std::unique_ptr<Impl> m_impl;
 };

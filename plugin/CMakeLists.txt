@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # specden: the public library (ImageBufAlgo-style calls) and the specden command.
-add_library(specden STATIC denoise.cpp aov.cpp)
+add_library(specden STATIC aov.cpp denoise.cpp eval.cpp prepare.cpp)
 add_library(specden::specden ALIAS specden)
 target_compile_features(specden PUBLIC cxx_std_17)
 target_include_directories(specden
@@ -12,10 +12,10 @@ target_compile_definitions(specden PRIVATE
   SPECDEN_SOURCE_MODELS_DIR="${SPECDEN_SOURCE_MODELS_DIR}")
 target_compile_options(specden PRIVATE -Wall -Wextra)
 
-add_executable(specden_cli cli/main.cpp cli/chain.cpp)
+add_executable(specden_cli cli/main.cpp cli/chain.cpp cli/eval_command.cpp)
 set_target_properties(specden_cli PROPERTIES OUTPUT_NAME specden)
 target_include_directories(specden_cli PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(specden_cli PRIVATE specden specden_core OpenImageIO::OpenImageIO)
+target_link_libraries(specden_cli PRIVATE specden specden_ocio specden_core OpenImageIO::OpenImageIO)
 target_compile_options(specden_cli PRIVATE -Wall -Wextra)
 
 install(TARGETS specden_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -7,12 +7,15 @@ add_executable(specden_tests
   reference/naive.cpp
   arena_planner_test.cpp
   denoise_test.cpp
+  metrics_test.cpp
   network_test.cpp
+  ocio_test.cpp
   tiling_test.cpp
   ops_test.cpp
   transfer_test.cpp
   weights_test.cpp
-  ${PROJECT_SOURCE_DIR}/plugin/cli/chain.cpp)
+  ${PROJECT_SOURCE_DIR}/plugin/cli/chain.cpp
+  ${PROJECT_SOURCE_DIR}/plugin/cli/eval_command.cpp)
 target_include_directories(specden_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
 target_link_libraries(specden_tests PRIVATE specden specden_core specden_ocio doctest::doctest)
 target_compile_definitions(specden_tests PRIVATE

@@ -126,7 +126,12 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     Options opt;
     opt.max_memory_mb = s.max_memory_mb;
     opt.tile = s.tile;
+    if (m.count("mode")) opt.mode = m.at("mode");
     if (m.count("model")) opt.model = m.at("model");
+    if (m.count("mcmodel")) opt.mc_model = m.at("mcmodel");
+    if (m.count("ocio")) opt.ocio_config = m.at("ocio");
+    if (m.count("colorspace")) opt.working_space = m.at("colorspace");
+    if (m.count("yuv")) opt.yuv_space = m.at("yuv");
     if (m.count("precision")) opt.precision = m.at("precision");
     if (m.count("exposure")) opt.exposure = to_float("--denoise", "exposure", m.at("exposure"));
     if (m.count("maxmem")) opt.max_memory_mb = to_int("--denoise", "maxmem", m.at("maxmem"));
@@ -160,8 +165,15 @@ const std::vector<Command>& commands()
          [](State& s, const auto& a, const auto&) { s.aux.normal = read_image(s, a[0]); }},
         {"--depth", 1, "FILE", "Depth image for the next --denoise", {},
          [](State& s, const auto& a, const auto&) { s.aux.depth = read_image(s, a[0]); }},
+        {"--luma", 1, "FILE", "Luminance source for the next --denoise:mode=external-luma", {},
+         [](State& s, const auto& a, const auto&) { s.aux.luma = read_image(s, a[0]); }},
         {"--denoise", 0, "", "Denoise the top image (AOVs found in it unless given)",
-         {{"model", "path", "models/srd.safetensors", "weights file"},
+         {{"mode", "name", "merged", "merged, srd, mc, keep-luma or external-luma (needs --luma)"},
+          {"model", "path", "models/srd.safetensors", "SRd weights file"},
+          {"mcmodel", "path", "models/mc.safetensors", "secondary denoiser weights file"},
+          {"ocio", "path", "$OCIO, else specden's", "OCIO config for the YUV merge"},
+          {"colorspace", "name", "lin_rec709", "working colour space of the image"},
+          {"yuv", "name", "yuv_bt709", "YUV space of the merge (or yuv_bt2020)"},
           {"precision", "auto|fp32|bf16", "auto", "compute precision"},
           {"exposure", "float", "0 (auto)", "exposure applied before the network"},
           {"maxmem", "MiB", "1024", "cap on the network's working memory"},
@@ -217,7 +229,8 @@ std::string help_text()
         "specden -- removes the colour noise of spectral Monte Carlo renders\n\n"
         "Usage: specden [INPUT | COMMAND[:mod=val...] ARGS]...\n"
         "Reads left to right like oiiotool: an input file pushes an image, commands act\n"
-        "on the top image. Example: specden render.exr --denoise -o clean.exr\n\n";
+        "on the top image. Example: specden render.exr --denoise -o clean.exr\n"
+        "Evaluation: specden eval --help\n\n";
     for (const auto& c : commands()) {
         s += "  " + c.name + (c.args_help.empty() ? "" : " " + c.args_help);
         s += std::string(std::max<size_t>(2, 22 - std::min<size_t>(20, s.size() - s.rfind('\n') - 1)), ' ');

@@ -22,14 +22,27 @@ struct Aux {
     OIIO::ImageBuf albedo;
     OIIO::ImageBuf normal;
     OIIO::ImageBuf depth;
+    /// Luminance source for mode "external-luma" (e.g. another denoiser's output).
+    OIIO::ImageBuf luma;
     /// Explicit channel names, comma separated ("Albedo.R,Albedo.G,Albedo.B"), that
     /// override discovery; they refer to the aux image if given, else to colour.
-    std::string color_channels, albedo_channels, normal_channels, depth_channels;
+    std::string color_channels, albedo_channels, normal_channels, depth_channels, luma_channels;
 };
 
 struct Options {
-    /// Weights file; empty = the shipped srd model.
+    /// "merged" (SRd colour + secondary denoiser luminance, the paper's pipeline),
+    /// "srd", "mc" (secondary alone), "keep-luma" (SRd colour + the input's own
+    /// luminance) or "external-luma" (SRd colour + luminance of Aux::luma).
+    std::string mode = "merged";
+    /// SRd weights file; empty = the shipped models/srd.safetensors.
     std::string model;
+    /// Secondary denoiser weights; empty = the shipped models/mc.safetensors.
+    std::string mc_model;
+    /// OCIO config for the YUV merge; empty = $OCIO, else specden's own.
+    std::string ocio_config;
+    /// Working colour space of the images, and the YUV space of the merge.
+    std::string working_space = "lin_rec709";
+    std::string yuv_space = "yuv_bt709";
     /// "auto" (bf16 where the CPU has it), "fp32" or "bf16".
     std::string precision = "auto";
     /// Exposure applied before the network; 0 = automatic.
@@ -54,7 +67,7 @@ bool denoise(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& aux = 
 OIIO::ImageBuf denoise(const OIIO::ImageBuf& color, const Aux& aux = {}, const Options& opt = {},
                        OIIO::ROI roi = {}, int nthreads = 0, Report* report = nullptr);
 
-/// Path of a shipped model by name ("srd"): $SPECDEN_MODELS, then the install
+/// Path of a shipped model by name ("srd", "mc"): $SPECDEN_MODELS, then the install
 /// location, then the source tree. Returns the first that exists, else the install path.
 std::string shipped_model_path(const std::string& name);
 

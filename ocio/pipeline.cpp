@@ -1,0 +1,92 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pipeline.h"
+
+#include "core/error.h"
+
+#include <vector>
+
+namespace specden::ocio {
+
+const char* name_of(Mode m)
+{
+    switch (m) {
+    case Mode::SRd: return "srd";
+    case Mode::MC: return "mc";
+    case Mode::Merged: return "merged";
+    case Mode::KeepLuma: return "keep-luma";
+    case Mode::ExternalLuma: return "external-luma";
+    }
+    return "?";
+}
+
+Mode parse_mode(const std::string& text)
+{
+    for (Mode m : {Mode::SRd, Mode::MC, Mode::Merged, Mode::KeepLuma, Mode::ExternalLuma})
+        if (text == name_of(m))
+            return m;
+    SPECDEN_ERROR("unknown mode \"", text, "\" (expected srd, mc, merged, keep-luma or external-luma)");
+}
+
+bool needs_srd(Mode m) { return m != Mode::MC; }
+bool needs_mc(Mode m) { return m == Mode::MC || m == Mode::Merged; }
+
+std::string PipelineReport::summary() const
+{
+    std::string s;
+    if (srd) s += "srd: " + srd->summary();
+    if (mc) s += (s.empty() ? "" : "\n") + std::string("mc: ") + mc->summary();
+    return s;
+}
+
+Pipeline::Pipeline(std::optional<core::Model> srd, std::optional<core::Model> mc,
+                   const PipelineOptions& options)
+    : m_config(options.ocio_config), m_yuv(m_config, options.working_space, options.yuv_space)
+{
+    if (srd) m_srd = std::make_unique<core::UNetFilter>(std::move(*srd), options.filter);
+    if (mc) m_mc = std::make_unique<core::UNetFilter>(std::move(*mc), options.filter);
+}
+
+core::UNetFilter& Pipeline::require(std::unique_ptr<core::UNetFilter>& f, const char* what,
+                                    Mode mode)
+{
+    if (!f)
+        SPECDEN_ERROR("mode ", name_of(mode), " needs the ", what, " model, which was not loaded");
+    return *f;
+}
+
+PipelineReport Pipeline::run(Mode mode, const core::InputImages& in, const core::ImageView& dst,
+                             const core::ImageView& external_luma, int nthreads)
+{
+    PipelineReport r;
+    if (mode == Mode::MC) {
+        r.mc = require(m_mc, "mc", mode).execute(in, dst, nthreads);
+        return r;
+    }
+    if (mode == Mode::ExternalLuma && external_luma.empty())
+        SPECDEN_ERROR("mode external-luma needs a luminance image");
+    r.srd = require(m_srd, "srd", mode).execute(in, dst, nthreads);
+    switch (mode) {
+    case Mode::Merged: {
+        std::vector<float> luma(size_t(dst.width) * dst.height * 3);
+        const auto luma_view = core::ImageView::packed(luma.data(), dst.width, dst.height, 3);
+        r.mc = require(m_mc, "mc", mode).execute(in, luma_view, nthreads);
+        merge_luma(m_yuv, dst, luma_view);
+        break;
+    }
+    case Mode::KeepLuma: merge_luma(m_yuv, dst, in.color); break;
+    case Mode::ExternalLuma: merge_luma(m_yuv, dst, external_luma); break;
+    default: break;
+    }
+    return r;
+}
+
+PipelineReport Pipeline::run_networks(const core::InputImages& in, const core::ImageView& srd_dst,
+                                      const core::ImageView& mc_dst, int nthreads)
+{
+    PipelineReport r;
+    r.srd = require(m_srd, "srd", Mode::SRd).execute(in, srd_dst, nthreads);
+    r.mc = require(m_mc, "mc", Mode::MC).execute(in, mc_dst, nthreads);
+    return r;
+}
+
+}  // namespace specden::ocio

@@ -1,0 +1,65 @@
+// SPDX-License-Identifier: Apache-2.0
+// The paper's three steps: SRd restores colour, a secondary Monte Carlo denoiser
+// restores luminance, and their chrominance and luminance are merged in YUV.
+#pragma once
+
+#include "core/unet_filter.h"
+#include "ocio/merge.h"
+
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace specden::ocio {
+
+/// srd: SRd alone. mc: the secondary denoiser alone. merged: SRd's chrominance with
+/// the secondary denoiser's luminance (the paper's pipeline). keep-luma: SRd's
+/// chrominance with the noisy input's own luminance, for renders whose luminance has
+/// converged. external-luma: SRd's chrominance with the luminance of an image made
+/// elsewhere (another denoiser's output).
+enum class Mode { SRd, MC, Merged, KeepLuma, ExternalLuma };
+
+const char* name_of(Mode m);
+/// Throws specden::Error naming the value and listing the modes.
+Mode parse_mode(const std::string& text);
+bool needs_srd(Mode m);
+bool needs_mc(Mode m);
+
+struct PipelineOptions {
+    core::FilterOptions filter;
+    std::string ocio_config;  ///< empty: $OCIO, else specden's shipped config
+    std::string working_space = "lin_rec709";
+    std::string yuv_space = "yuv_bt709";
+};
+
+struct PipelineReport {
+    std::optional<core::FilterReport> srd, mc;
+    std::string summary() const;
+};
+
+class Pipeline {
+public:
+    /// Either model may be absent when no mode that needs it will run.
+    Pipeline(std::optional<core::Model> srd, std::optional<core::Model> mc,
+             const PipelineOptions& options);
+
+    /// Writes the result of `mode` into RGB of `dst`. Each network runs once.
+    PipelineReport run(Mode mode, const core::InputImages& in, const core::ImageView& dst,
+                       const core::ImageView& external_luma = {}, int nthreads = 0);
+    /// Runs both networks once, for evaluation, which builds every merge from them.
+    PipelineReport run_networks(const core::InputImages& in, const core::ImageView& srd_dst,
+                                const core::ImageView& mc_dst, int nthreads = 0);
+
+    const YuvTransform& yuv() const { return m_yuv; }
+    const core::UNetFilter* srd() const { return m_srd.get(); }
+    const core::UNetFilter* mc() const { return m_mc.get(); }
+
+private:
+    core::UNetFilter& require(std::unique_ptr<core::UNetFilter>& f, const char* what, Mode mode);
+
+    ColorConfig m_config;
+    YuvTransform m_yuv;
+    std::unique_ptr<core::UNetFilter> m_srd, m_mc;
+};
+
+}  // namespace specden::ocio

@@ -1,0 +1,125 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "plugin/cli/eval_command.h"
+
+#include "core/error.h"
+#include "plugin/eval.h"
+#include "plugin/prepare.h"
+
+#include <OpenImageIO/argparse.h>
+#include <OpenImageIO/sysutil.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <unistd.h>
+
+namespace specden::cli {
+
+namespace {
+
+void write_text_atomically(const std::string& path, const std::string& text)
+{
+    const std::string tmp = path + ".tmp" + std::to_string(::getpid());
+    {
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        out << text;
+        out.flush();
+        if (!out) {
+            std::remove(tmp.c_str());
+            SPECDEN_ERROR(path, ": cannot write");
+        }
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        std::remove(tmp.c_str());
+        SPECDEN_ERROR(path, ": cannot rename temporary file into place");
+    }
+}
+
+}  // namespace
+
+int run_eval(const std::vector<std::string>& args)
+{
+    std::vector<std::string> noisy;
+    OIIO::ArgParse ap;
+    ap.intro("specden eval -- the paper's Table 1: MSE, PSNR, SSIM, luminance and chrominance\n"
+             "errors of SRd, the secondary denoiser, the merge and the swaps with ground truth")
+        .usage("specden eval NOISY.exr... --ref REF.exr | --dataset DIR [options]")
+        .exit_on_error(false);
+    ap.arg("filename").hidden().action([&](OIIO::cspan<const char*> a) { noisy.emplace_back(a[0]); });
+    ap.arg("--ref FILE").help("Reference for the noisy images given").defaultval("");
+    ap.arg("--dataset DIR").help("Evaluate every scene folder below DIR (ref.exr + sppNNNN.exr)").defaultval("");
+    ap.arg("--scenes LIST").help("Scene ids and ranges to take, e.g. 1012-1015").defaultval("");
+    ap.arg("--format FMT").help("md, csv or json").defaultval("md");
+    ap.arg("-o FILE").dest("output").help("Write the table to FILE instead of stdout").defaultval("");
+    ap.arg("--model FILE").help("SRd weights (default: shipped srd)").defaultval("");
+    ap.arg("--mc-model FILE").dest("mc_model").help("Secondary denoiser weights (default: shipped mc)").defaultval("");
+    ap.arg("--precision P").help("auto, fp32 or bf16").defaultval("auto");
+    ap.arg("--threads N").help("Threads (0 = all cores)").defaultval(0);
+    ap.arg("--ocio FILE").help("OCIO config (default: $OCIO, else specden's)").defaultval("");
+    ap.arg("--colorspace NAME").help("Working colour space").defaultval("lin_rec709");
+    ap.arg("--yuv NAME").help("YUV colour space of the merge").defaultval("yuv_bt709");
+
+    std::vector<const char*> argv{"specden eval"};
+    for (const auto& a : args) argv.push_back(a.c_str());
+    if (ap.parse_args(int(argv.size()), argv.data()) < 0)
+        SPECDEN_ERROR("eval: ", ap.geterror());
+
+    const std::string ref = ap["ref"].get(), dataset = ap["dataset"].get();
+    if (ref.empty() == dataset.empty())
+        SPECDEN_ERROR("eval: give either --ref REF.exr with noisy images, or --dataset DIR");
+    if (!ref.empty() && noisy.empty())
+        SPECDEN_ERROR("eval: --ref needs at least one noisy image");
+    const std::string format = ap["format"].get();
+    if (format != "md" && format != "csv" && format != "json")
+        SPECDEN_ERROR("eval: unknown format \"", format, "\" (expected md, csv or json)");
+
+    std::vector<EvalCase> cases;
+    if (!dataset.empty()) {
+        cases = find_eval_cases(dataset, ap["scenes"].get());
+    } else {
+        for (const auto& n : noisy) {
+            if (!std::filesystem::exists(n)) SPECDEN_ERROR(n, ": no such file");
+            OIIO::ImageBuf buf(n);
+            const int spp = buf.spec().get_int_attribute("samplesPerPixel", 0);
+            cases.push_back({n, n, ref, spp});
+        }
+        if (!std::filesystem::exists(ref)) SPECDEN_ERROR(ref, ": no such file");
+    }
+
+    Options opt;
+    opt.model = ap["model"].get();
+    opt.mc_model = ap["mc_model"].get();
+    opt.precision = ap["precision"].get();
+    opt.ocio_config = ap["ocio"].get();
+    opt.working_space = ap["colorspace"].get();
+    opt.yuv_space = ap["yuv"].get();
+    auto pipeline = load_pipeline(opt, true, true);
+    const int threads = ap["threads"].get<int>();
+    const bool progress = isatty(2);
+
+    std::map<int, std::vector<std::vector<MetricRow>>> by_spp;
+    for (size_t i = 0; i < cases.size(); ++i) {
+        const EvalCase& c = cases[i];
+        if (progress)
+            std::fprintf(stderr, "\r[%zu/%zu] %s", i + 1, cases.size(), c.noisy_path.c_str());
+        by_spp[c.spp].push_back(
+            evaluate(*pipeline, OIIO::ImageBuf(c.noisy_path), OIIO::ImageBuf(c.ref_path), {}, threads));
+    }
+    if (progress) std::fprintf(stderr, "\n");
+    std::vector<EvalGroup> groups;
+    for (const auto& [spp, images] : by_spp)
+        groups.push_back({spp > 0 ? std::to_string(spp) + " spp" : "unknown spp", int(images.size()),
+                          average_rows(images)});
+    const std::string text = format_eval(groups, format);
+    const std::string output = ap["output"].get();
+    if (output.empty()) {
+        std::fputs(text.c_str(), stdout);
+    } else {
+        write_text_atomically(output, text);
+        std::printf("specden eval: wrote %s\n", output.c_str());
+    }
+    return 0;
+}
+
+}  // namespace specden::cli

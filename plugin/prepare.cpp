@@ -1,0 +1,156 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "plugin/prepare.h"
+
+#include "core/error.h"
+#include "plugin/aov.h"
+
+#include <OpenImageIO/imagebufalgo.h>
+
+#include <cmath>
+
+namespace specden {
+
+std::string image_name(const OIIO::ImageBuf& buf, const char* fallback)
+{
+    return buf.name().empty() ? std::string(fallback) : std::string(buf.name());
+}
+
+namespace {
+
+/// The channels `idx` of `buf` over `roi`, packed as floats in that order.
+std::vector<float> packed_channels(const OIIO::ImageBuf& buf, const std::vector<int>& idx,
+                                   OIIO::ROI roi)
+{
+    OIIO::ImageBuf picked = OIIO::ImageBufAlgo::channels(buf, int(idx.size()), idx);
+    if (picked.has_error())
+        SPECDEN_ERROR(image_name(buf, "image"), ": ", picked.geterror());
+    roi.chbegin = 0;
+    roi.chend = int(idx.size());
+    std::vector<float> data(size_t(roi.width()) * roi.height() * idx.size());
+    if (!picked.get_pixels(roi, OIIO::TypeDesc::FLOAT, data.data()))
+        SPECDEN_ERROR(image_name(buf, "image"), ": ", picked.geterror());
+    return data;
+}
+
+void force_read(const OIIO::ImageBuf& buf, const std::string& name)
+{
+    // ImageBuf reads lazily; force it so a truncated file fails here, with its name.
+    if (!buf.initialized())
+        SPECDEN_ERROR(name, ": image is not initialised",
+                      buf.has_error() ? ": " + buf.geterror() : std::string());
+    if (!const_cast<OIIO::ImageBuf&>(buf).read())
+        SPECDEN_ERROR(name, ": ", buf.geterror());
+}
+
+core::Model load_model(const std::string& path, const char* shipped)
+{
+    return core::Model::load(path.empty() ? shipped_model_path(shipped) : path);
+}
+
+}  // namespace
+
+core::InputImages Prepared::images()
+{
+    const int w = roi.width(), h = roi.height();
+    core::InputImages in;
+    in.color = core::ImageView::packed(color.data(), w, h, 3);
+    if (!albedo.empty()) in.albedo = core::ImageView::packed(albedo.data(), w, h, 3);
+    if (!normal.empty()) in.normal = core::ImageView::packed(normal.data(), w, h, 3);
+    if (!depth.empty()) in.depth = core::ImageView::packed(depth.data(), w, h, 1);
+    return in;
+}
+
+core::ImageView Prepared::luma_view()
+{
+    if (luma.empty()) return {};
+    return core::ImageView::packed(luma.data(), roi.width(), roi.height(), 3);
+}
+
+Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core::Features& features,
+                         OIIO::ROI roi, bool want_luma)
+{
+    const std::string color_name = image_name(color, "colour image");
+    force_read(color, color_name);
+    Prepared p;
+    p.roi = roi.defined() ? OIIO::roi_intersection(roi, color.roi()) : color.roi();
+    p.roi.zbegin = 0;
+    p.roi.zend = 1;
+    if (p.roi.width() <= 0 || p.roi.height() <= 0)
+        SPECDEN_ERROR(color_name, ": region to denoise is empty");
+
+    auto find = [&](AovKind kind, const OIIO::ImageBuf& given, const std::string& names,
+                    std::vector<float>& out) {
+        const OIIO::ImageBuf& src = given.initialized() ? given : color;
+        const std::string src_name = image_name(src, name_of(kind));
+        if (&src != &color) {
+            force_read(src, src_name);
+            const OIIO::ROI r = src.roi();
+            if (r.xbegin > p.roi.xbegin || r.ybegin > p.roi.ybegin || r.xend < p.roi.xend ||
+                r.yend < p.roi.yend)
+                SPECDEN_ERROR(src_name, ": ", name_of(kind), " data window ", r.width(), "x",
+                              r.height(), "+", r.xbegin, "+", r.ybegin,
+                              " does not cover the colour image's ", p.roi.width(), "x",
+                              p.roi.height(), "+", p.roi.xbegin, "+", p.roi.ybegin);
+        }
+        std::string tried;
+        std::vector<int> idx = find_aov_channels(src.spec(), kind, names, &tried);
+        if (idx.empty())
+            SPECDEN_ERROR(src_name, ": no ", name_of(kind), " channels (tried ", tried, "; found ",
+                          channel_list(src.spec()), ")");
+        out = packed_channels(src, idx, p.roi);
+        return idx;
+    };
+    p.color_channels = find(AovKind::Color, OIIO::ImageBuf(), aux.color_channels, p.color);
+    if (features.albedo) find(AovKind::Albedo, aux.albedo, aux.albedo_channels, p.albedo);
+    if (features.normal) find(AovKind::Normal, aux.normal, aux.normal_channels, p.normal);
+    if (features.depth) find(AovKind::Depth, aux.depth, aux.depth_channels, p.depth);
+    if (want_luma) {
+        if (!aux.luma.initialized())
+            SPECDEN_ERROR("mode external-luma needs a luminance image (--luma FILE)");
+        find(AovKind::Color, aux.luma, aux.luma_channels, p.luma);
+    }
+    return p;
+}
+
+OIIO::ImageBuf image_with_rgb(const OIIO::ImageBuf& color, const Prepared& p,
+                              const std::vector<float>& rgb)
+{
+    // Float, whatever the input's pixel type: half would overflow a bright result.
+    OIIO::ImageBuf result;
+    OIIO::ImageBufAlgo::copy(result, color, OIIO::TypeDesc::FLOAT, p.roi);
+    if (result.has_error())
+        SPECDEN_ERROR(image_name(color, "colour image"), ": ", result.geterror());
+    const int w = p.roi.width();
+    for (int c = 0; c < 3; ++c) {
+        OIIO::ROI ch = p.roi;
+        ch.chbegin = p.color_channels[c];
+        ch.chend = ch.chbegin + 1;
+        result.set_pixels(ch, OIIO::TypeDesc::FLOAT, rgb.data() + c, 3 * sizeof(float),
+                          size_t(w) * 3 * sizeof(float));
+    }
+    return result;
+}
+
+std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, bool srd, bool mc)
+{
+    if (opt.max_memory_mb <= 0)
+        SPECDEN_ERROR("maxmem ", opt.max_memory_mb, " MiB: expected a positive size");
+    if (opt.tile < 0)
+        SPECDEN_ERROR("tile ", opt.tile, ": expected a positive size or 0 for automatic");
+    if (!(opt.exposure >= 0) || !std::isfinite(opt.exposure))
+        SPECDEN_ERROR("exposure ", opt.exposure, ": expected a positive number or 0 for automatic");
+    ocio::PipelineOptions po;
+    po.filter.precision = core::parse_precision(opt.precision);
+    po.filter.exposure = opt.exposure;
+    po.filter.max_memory_bytes = size_t(opt.max_memory_mb) << 20;
+    po.filter.tile_px = opt.tile;
+    po.ocio_config = opt.ocio_config;
+    po.working_space = opt.working_space;
+    po.yuv_space = opt.yuv_space;
+    std::optional<core::Model> srd_model, mc_model;
+    if (srd) srd_model = load_model(opt.model, "srd");
+    if (mc) mc_model = load_model(opt.mc_model, "mc");
+    return std::make_unique<ocio::Pipeline>(std::move(srd_model), std::move(mc_model), po);
+}
+
+}  // namespace specden

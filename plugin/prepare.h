@@ -1,0 +1,42 @@
+// SPDX-License-Identifier: Apache-2.0
+// The one preparation step of every entry point: find channels, resolve the ROI,
+// pack the inputs for the engine, and load the pipeline's models.
+#pragma once
+
+#include "core/unet_filter.h"
+#include "ocio/pipeline.h"
+#include "specden/denoise.h"
+
+#include <OpenImageIO/imagebuf.h>
+
+#include <memory>
+#include <vector>
+
+namespace specden {
+
+/// The file name of a buffer, or `fallback`, for messages.
+std::string image_name(const OIIO::ImageBuf& buf, const char* fallback);
+
+/// Packed float inputs over the resolved ROI, and the colour channel indices.
+struct Prepared {
+    OIIO::ROI roi;
+    std::vector<int> color_channels;
+    std::vector<float> color, albedo, normal, depth, luma;
+
+    core::InputImages images();
+    core::ImageView luma_view();
+};
+
+/// Checks and packs `color` and the AOVs `features` needs over `roi` (all of `color`
+/// when undefined), and the external luminance image when `want_luma`.
+Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core::Features& features,
+                         OIIO::ROI roi, bool want_luma = false);
+
+/// RGB of `rgb` (packed, roi-sized) written over a copy of `color` cropped to `roi`.
+OIIO::ImageBuf image_with_rgb(const OIIO::ImageBuf& color, const Prepared& p,
+                              const std::vector<float>& rgb);
+
+/// The pipeline for `opt`, with the models that `srd` / `mc` ask for.
+std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, bool srd, bool mc);
+
+}  // namespace specden

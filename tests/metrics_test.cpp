@@ -1,0 +1,98 @@
+// SPDX-License-Identifier: Apache-2.0
+// Metrics against values worked out by hand, and the evaluation around them.
+#include "core/error.h"
+#include "core/json.h"
+#include "core/metrics.h"
+#include "plugin/eval.h"
+#include "plugin/prepare.h"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <filesystem>
+
+using namespace specden;
+namespace fs = std::filesystem;
+
+TEST_CASE("metrics: hand-computed MSE, PSNR, SSIM, display mapping and relative MSE")
+{
+    const int w = 16, h = 12;
+    std::vector<float> a(size_t(w) * h * 3, 100.f), b = a;
+    CHECK(core::mse(a, b) == 0.0);
+    CHECK(std::isinf(core::psnr_from_mse(core::mse(a, b))));
+    CHECK(core::ssim(a, b, w, h, 3) == doctest::Approx(1.0));
+    for (float& v : b) v = 110.f;
+    CHECK(core::mse(a, b) == doctest::Approx(100.0));
+    CHECK(core::psnr_from_mse(100.0) == doctest::Approx(10 * std::log10(255.0 * 255.0 / 100.0)));
+    // Constant images: no variance, so SSIM = (2 ma mb + C1) / (ma^2 + mb^2 + C1),
+    // C1 = (0.01 * 255)^2 = 6.5025: (22000 + 6.5025) / (22100 + 6.5025).
+    CHECK(core::ssim(a, b, w, h, 3) == doctest::Approx(22006.5025 / 22106.5025));
+    CHECK_THROWS_AS(core::ssim(a, b, 8, 24, 3), Error);
+
+    // sRGB: 0.5 -> 1.055 * 0.5^(1/2.4) - 0.055 = 0.735357; above 1 clamps; below 0 is 0.
+    std::vector<float> lin = {0.25f, 2.f, -1.f};
+    std::vector<float> d = core::display_from_linear(core::ImageView::packed(lin.data(), 1, 1, 3), 2.f);
+    CHECK(d[0] == doctest::Approx(255 * 0.735357).epsilon(1e-5));
+    CHECK(d[1] == doctest::Approx(255.f));
+    CHECK(d[2] == 0.f);
+
+    std::vector<float> x = {2, 2, 2}, ref = {1, 1, 1};
+    CHECK(core::relative_mse(core::ImageView::packed(x.data(), 1, 1, 3),
+                             core::ImageView::packed(ref.data(), 1, 1, 3), 1.f) ==
+          doctest::Approx(1.0 / 1.01));
+}
+
+TEST_CASE("eval: the reference against itself is exact; rows follow Table 1; formats print inf")
+{
+    Options opt;
+    opt.model = SPECDEN_TEST_MODEL;
+    opt.precision = "fp32";
+    auto pipeline = load_pipeline(opt, true, true);
+    const std::string ref = std::string(SPECDEN_TEST_DATA) + "/glass64_ref.exr";
+    const std::string noisy = std::string(SPECDEN_TEST_DATA) + "/glass64_spp0016.exr";
+    std::vector<MetricRow> self = evaluate(*pipeline, OIIO::ImageBuf(ref), OIIO::ImageBuf(ref));
+    REQUIRE(self.size() == 9);
+    CHECK(self[0].name == "noisy input");
+    CHECK(self[0].mse == 0.0);
+    CHECK(std::isinf(self[0].psnr));
+    CHECK(self[0].ssim == doctest::Approx(1.0));
+
+    std::vector<MetricRow> rows = evaluate(*pipeline, OIIO::ImageBuf(noisy), OIIO::ImageBuf(ref));
+    CHECK(rows[0].mse > 0);
+    // The pipeline's merge and the (c) swap are the same image.
+    CHECK(rows[3].name == "merged");
+    CHECK(rows[8].name == "SRd.color + MC.L");
+    CHECK(rows[3].mse == rows[8].mse);
+
+    std::vector<EvalGroup> groups{{"16 spp", 1, average_rows({self})}};
+    const std::string md = format_eval(groups, "md");
+    CHECK(md.find("| noisy input | 0.000 | inf | 1.000 |") != std::string::npos);
+    const std::string csv = format_eval(groups, "csv");
+    CHECK(csv.find("\"noisy input\",0.0000,inf,") != std::string::npos);
+    const core::Json json = core::Json::parse(format_eval(groups, "json"), "eval json");
+    CHECK(json.as_array("")[0].find("rows")->as_array("")[0].find("psnr")->as_string("") == "inf");
+    CHECK_THROWS_WITH_AS(format_eval(groups, "xml"), doctest::Contains("unknown format \"xml\""), Error);
+}
+
+TEST_CASE("eval: dataset folders are discovered, filtered by scene id and grouped by spp")
+{
+    const fs::path root = fs::temp_directory_path() / "specden_eval_cases";
+    fs::remove_all(root);
+    for (const char* scene : {"scene_1012", "scene_1013", "scene_2000"}) {
+        fs::create_directories(root / "train" / scene);
+        for (const char* f : {"ref.exr", "spp0016.exr", "spp0064.exr"})
+            std::ofstream(root / "train" / scene / f) << "x";
+    }
+    fs::create_directories(root / "train" / "no_ref");
+    std::ofstream(root / "train" / "no_ref" / "spp0016.exr") << "x";
+    CHECK(find_eval_cases(root.string(), "").size() == 6);
+    std::vector<EvalCase> val = find_eval_cases(root.string(), "1012-1013");
+    REQUIRE(val.size() == 4);
+    CHECK(val[0].spp == 16);
+    CHECK(val[3].spp == 64);
+    CHECK(val[0].scene == "scene_1012");
+    CHECK_THROWS_WITH_AS(find_eval_cases(root.string(), "3000"), doctest::Contains("among scenes 3000"),
+                         Error);
+    CHECK_THROWS_WITH_AS(find_eval_cases(root.string(), "ab"), doctest::Contains("\"ab\""), Error);
+    fs::remove_all(root);
+}
