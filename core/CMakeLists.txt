@@ -19,7 +19,9 @@ add_library(specden_core STATIC
   unet.cpp
   unet_filter.cpp
   upsample.cpp
-  weights.cpp)
+  weights.cpp
+  train/backward.cpp
+  train/train_network.cpp)
 target_compile_features(specden_core PUBLIC cxx_std_17)
 target_include_directories(specden_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

@@ -30,31 +30,15 @@ Conv::Conv(const ConvDesc& desc, Engine& engine) : Op(desc.name), m_desc(desc)
 
     m_dst_desc = desc.src;
     m_dst_desc.channels = round_up(desc.dst_channels, block);
-
-    // Zero weights for padded channels keep padded outputs at act(0) = 0 and make
-    // padded inputs irrelevant, so a concatenation needs no copy.
     const int oc = m_dst_desc.channels, ic = padded_in;
-    m_padded_weights.assign(size_t(oc) * ic * 9, 0.f);
-    m_padded_bias.assign(oc, 0.f);
-    for (int o = 0; o < desc.dst_channels; ++o) {
-        m_padded_bias[o] = (*desc.bias)[o];
-        int logical_c = 0, padded_c = 0;
-        for (int s : desc.src_segments) {
-            for (int i = 0; i < s; ++i)
-                for (int k = 0; k < 9; ++k)
-                    m_padded_weights[(size_t(o) * ic + padded_c + i) * 9 + k] =
-                        (*desc.weights_oihw)[(size_t(o) * logical_in + logical_c + i) * 9 + k];
-            logical_c += s;
-            padded_c += round_up(s, block);
-        }
-    }
 
     try {
         dt wdt = desc.src.dtype == DataType::F32 ? dt::f32 : dt::bf16;
         dnnl::memory::desc weights_md({oc, ic, 3, 3}, wdt, tag::any);
         dnnl::memory::desc bias_md({oc}, dt::f32, tag::x);
         dnnl::convolution_forward::desc cd(
-            dnnl::prop_kind::forward_inference, dnnl::algorithm::convolution_direct,
+            desc.training ? dnnl::prop_kind::forward_training : dnnl::prop_kind::forward_inference,
+            dnnl::algorithm::convolution_direct,
             desc.src.md(), weights_md, bias_md, m_dst_desc.md(), {1, 1}, {1, 1}, {1, 1});
         dnnl::primitive_attr attr;
         attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
@@ -86,25 +70,59 @@ double Conv::executed_flops() const
            m_dst_desc.width;
 }
 
-void Conv::finalize(Engine& engine)
+std::vector<int> Conv::logical_of_padded_input() const
 {
+    std::vector<int> map;
+    int logical = 0;
+    for (int seg : m_desc.src_segments) {
+        for (int i = 0; i < round_up(seg, m_desc.src.block); ++i)
+            map.push_back(i < seg ? logical + i : -1);
+        logical += seg;
+    }
+    return map;
+}
+
+void Conv::set_weights(const std::vector<float>& weights_oihw, const std::vector<float>& bias,
+                       Engine& engine)
+{
+    const int oc = m_dst_desc.channels, ic = m_desc.src.channels;
+    const int logical_in = std::accumulate(m_desc.src_segments.begin(), m_desc.src_segments.end(), 0);
+    SPECDEN_CHECK(weights_oihw.size() == size_t(m_desc.dst_channels) * logical_in * 9);
+    SPECDEN_CHECK(bias.size() == size_t(m_desc.dst_channels));
+    // Zero weights for padded channels keep padded outputs at act(0) = 0 and make
+    // padded inputs irrelevant, so a concatenation needs no copy.
+    std::vector<float> padded(size_t(oc) * ic * 9, 0.f);
+    const std::vector<int> logical_of = logical_of_padded_input();
+    for (int o = 0; o < m_desc.dst_channels; ++o)
+        for (int i = 0; i < ic; ++i)
+            if (logical_of[i] >= 0)
+                std::copy_n(&weights_oihw[(size_t(o) * logical_in + logical_of[i]) * 9], 9,
+                            &padded[(size_t(o) * ic + i) * 9]);
     try {
         const auto& eng = engine.dnnl_engine();
-        const int oc = m_dst_desc.channels, ic = m_desc.src.channels;
-        dnnl::memory user_weights({{oc, ic, 3, 3}, dt::f32, tag::oihw}, eng,
-                                  m_padded_weights.data());
-        m_weights = dnnl::memory(m_pd.weights_desc(), eng);
+        dnnl::memory user_weights({{oc, ic, 3, 3}, dt::f32, tag::oihw}, eng, padded.data());
+        if (!m_weights)
+            m_weights = dnnl::memory(m_pd.weights_desc(), eng);
         dnnl::reorder(user_weights, m_weights).execute(engine.stream(), user_weights, m_weights);
-        m_bias = dnnl::memory(m_pd.bias_desc(), eng);
-        std::copy(m_padded_bias.begin(), m_padded_bias.end(),
-                  static_cast<float*>(m_bias.get_data_handle()));
+        if (!m_bias)
+            m_bias = dnnl::memory(m_pd.bias_desc(), eng);
+        float* b = static_cast<float*>(m_bias.get_data_handle());
+        std::fill(b, b + oc, 0.f);
+        std::copy(bias.begin(), bias.end(), b);
         engine.stream().wait();
+    } catch (const dnnl::error& e) {
+        rethrow_dnnl(m_name, e);
+    }
+}
+
+void Conv::finalize(Engine& engine)
+{
+    set_weights(*m_desc.weights_oihw, *m_desc.bias, engine);
+    try {
         m_prim = dnnl::convolution_forward(m_pd);
     } catch (const dnnl::error& e) {
         rethrow_dnnl(m_name, e);
     }
-    m_padded_weights = {};
-    m_padded_bias = {};
 }
 
 void Conv::execute(Engine& engine)

@@ -22,6 +22,8 @@ struct ConvDesc {
     /// Logical weights, OIHW [dst_channels][sum(src_segments)][3][3], and bias.
     const std::vector<float>* weights_oihw = nullptr;
     const std::vector<float>* bias = nullptr;
+    /// forward_training, so that backward primitives can be built against it.
+    bool training = false;
 };
 
 class Conv : public Op {
@@ -37,14 +39,23 @@ public:
     void finalize(Engine& engine) override;
     void execute(Engine& engine) override;
 
+    /// Replaces the weights (logical OIHW and bias, as in ConvDesc): pads and
+    /// reorders them once. finalize() uses it; training calls it after each step.
+    void set_weights(const std::vector<float>& weights_oihw, const std::vector<float>& bias,
+                     Engine& engine);
+
+    const ConvDesc& desc() const { return m_desc; }
+    const dnnl::convolution_forward::primitive_desc& pd() const { return m_pd; }
+    const dnnl::memory& weights_memory() const { return m_weights; }
+    /// Logical input channel of each padded input channel, -1 for padding.
+    std::vector<int> logical_of_padded_input() const;
+
 private:
     ConvDesc m_desc;
     TensorDesc m_dst_desc;
     dnnl::convolution_forward::primitive_desc m_pd;
     dnnl::convolution_forward m_prim;
     dnnl::memory m_weights, m_bias;
-    std::vector<float> m_padded_weights;  // released once reordered
-    std::vector<float> m_padded_bias;
 };
 
 }  // namespace specden::core

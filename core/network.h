@@ -20,7 +20,7 @@ using TensorId = int;
 /// how the tile size is chosen; `finalize()` allocates one arena and binds every op.
 class Network {
 public:
-    /// `weights` must outlive the network's construction (convs copy what they need).
+    /// `weights` must outlive finalize(), which reorders them into the convs.
     Network(Engine& engine, DataType dtype, const Weights& weights);
 
     DataType dtype() const { return m_dtype; }

@@ -14,6 +14,8 @@ struct UpsampleDesc {
 class Upsample : public PrimitiveOp<dnnl::resampling_forward> {
 public:
     Upsample(const UpsampleDesc& desc, Engine& engine);
+
+    const dnnl::resampling_forward::primitive_desc& pd() const { return m_pd; }
 };
 
 }  // namespace specden::core

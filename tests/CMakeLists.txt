@@ -11,6 +11,7 @@ add_executable(specden_tests
   network_test.cpp
   ocio_test.cpp
   tiling_test.cpp
+  train_test.cpp
   ops_test.cpp
   transfer_test.cpp
   weights_test.cpp
