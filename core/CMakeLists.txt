@@ -20,8 +20,11 @@ add_library(specden_core STATIC
   unet_filter.cpp
   upsample.cpp
   weights.cpp
+  train/adam.cpp
   train/backward.cpp
-  train/train_network.cpp)
+  train/loss.cpp
+  train/train_network.cpp
+  train/trainer.cpp)
 target_compile_features(specden_core PUBLIC cxx_std_17)
 target_include_directories(specden_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

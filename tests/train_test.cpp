@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // Training: gradients against finite differences, losses, optimiser, trainer.
 #include "core/error.h"
+#include "core/train/loss.h"
 #include "core/train/train_network.h"
+#include "core/train/trainer.h"
+#include "core/unet_filter.h"
 #include "test_util.h"
 
 #include <doctest/doctest.h>
@@ -156,4 +159,166 @@ TEST_CASE("train: upsample and pool backward match their adjoints")
                     }
         CHECK(err < 1e-5);
     }
+}
+
+TEST_CASE("losses: gradients match finite differences in double, MS-SSIM included")
+{
+    using core::train::LossKind;
+    const int batch = 2, h = 13, w = 11;
+    const size_t n = size_t(batch) * 3 * h * w;
+    std::vector<double> x(n), y(n), grad(n);
+    {
+        std::vector<float> a = test::random_values(n, 21, 0.f, 1.f), b = test::random_values(n, 22, 0.f, 1.f);
+        for (size_t i = 0; i < n; ++i) { x[i] = a[i]; y[i] = 0.5 * b[i] + 0.5 * a[i]; }
+    }
+    for (LossKind kind : {LossKind::Mix, LossKind::L1, LossKind::L2, LossKind::LumaChroma}) {
+        CAPTURE(core::train::name_of(kind));
+        core::train::LossOptions o;
+        o.kind = kind;
+        o.luma_weight = 2.0;
+        const double loss = core::train::loss_and_gradient(o, x.data(), y.data(), batch, h, w, grad.data());
+        CHECK(loss > 0);
+        // In double, eps 1e-6: truncation ~1e-12; L1 kinks only where x == y exactly.
+        int bad = 0;
+        for (size_t i = 0; i < n; i += 7) {
+            const double saved = x[i];
+            x[i] = saved + 1e-6;
+            const double up = core::train::loss_and_gradient<double>(o, x.data(), y.data(), batch, h, w, nullptr);
+            x[i] = saved - 1e-6;
+            const double down = core::train::loss_and_gradient<double>(o, x.data(), y.data(), batch, h, w, nullptr);
+            x[i] = saved;
+            const double fd = (up - down) / 2e-6;
+            bad += std::fabs(fd - grad[i]) > 1e-6 * std::max(1.0, std::fabs(fd)) + 1e-9;
+        }
+        CHECK(bad == 0);
+    }
+    // MS-SSIM of an image with itself is 1, so the loss is 0.
+    CHECK(core::train::ms_ssim_loss<double>(x.data(), x.data(), 3, h, w, nullptr) == doctest::Approx(0.0).epsilon(1e-12));
+}
+
+namespace {
+
+/// A synthetic denoising task: smooth colour fields plus fixed-seed noise, with
+/// albedo equal to the clean field. Deterministic in (step, index).
+class SyntheticCrops : public core::train::CropSource {
+public:
+    void sample(int64_t step, int index, int size, core::train::TrainCrop& c) const override
+    {
+        std::mt19937 rng(uint32_t(step * 131 + index));
+        std::uniform_real_distribution<float> u(0.f, 1.f);
+        const float fx = 0.2f + 0.3f * u(rng), fy = 0.2f + 0.3f * u(rng), phase = 6.f * u(rng);
+        c.size = size;
+        const size_t n = size_t(size) * size;
+        c.color.resize(n * 3);
+        c.albedo.resize(n * 3);
+        c.target.resize(n * 3);
+        for (int y = 0; y < size; ++y)
+            for (int x = 0; x < size; ++x)
+                for (int ch = 0; ch < 3; ++ch) {
+                    const size_t i = (size_t(y) * size + x) * 3 + ch;
+                    const float clean = 0.5f + 0.4f * std::sin(fx * x + fy * y + phase + 2.f * ch);
+                    c.target[i] = clean;
+                    c.albedo[i] = clean;
+                    c.color[i] = clean + 0.3f * (u(rng) - 0.5f);
+                }
+        c.scale = {1.f, 1.f};
+    }
+};
+
+core::train::TrainerOptions tiny_options(core::train::LossKind loss)
+{
+    core::train::TrainerOptions o;
+    o.batch = 4;
+    o.crop = 16;
+    o.loss.kind = loss;
+    o.adam.learning_rate = 3e-3;
+    o.adam.warmup_steps = 20;
+    o.adam.total_steps = 800;
+    return o;
+}
+
+core::Model tiny_model()
+{
+    return core::Model::untrained(tiny_unet(3, core::Activation::LeakyReLU), core::Features::parse("color,albedo"),
+                                  core::TransferKind::Linear, 7);
+}
+
+}  // namespace
+
+TEST_CASE("trainer: a tiny network learns a tiny denoising task in 800 steps")
+{
+    SyntheticCrops source;
+    core::train::Trainer trainer(tiny_model(), tiny_options(core::train::LossKind::L1), source);
+    double first = 0, last = 0;
+    for (int i = 0; i < 800; ++i) {
+        core::train::StepResult r = trainer.step();
+        REQUIRE_FALSE(r.skipped);
+        if (i < 10) first += r.loss / 10;
+        if (i >= 790) last += r.loss / 10;
+    }
+    MESSAGE("L1 loss: first 10 steps " << first << ", last 10 steps " << last);
+    // The noisy input's own L1 error is 0.3 * E|u - 0.5| = 0.075. Bound: half of it,
+    // which only a network that learned to use the clean albedo reaches (measured:
+    // 0.033 after 800 steps, from 0.65 at the start).
+    CHECK(last < 0.0375);
+    CHECK(last < first / 3);
+}
+
+TEST_CASE("trainer: resuming from a checkpoint gives the weights of an uninterrupted run")
+{
+    SyntheticCrops source;
+    const auto options = tiny_options(core::train::LossKind::Mix);
+    core::train::Trainer straight(tiny_model(), options, source);
+    for (int i = 0; i < 6; ++i) straight.step();
+
+    core::train::Trainer first(tiny_model(), options, source);
+    for (int i = 0; i < 3; ++i) first.step();
+    const std::string path = "resume_test.ckpt.safetensors";
+    first.save_checkpoint(path);
+    core::train::Trainer resumed(tiny_model(), options, source);
+    resumed.load_checkpoint(path);
+    CHECK(resumed.next_step() == 3);
+    for (int i = 0; i < 3; ++i) resumed.step();
+    std::remove(path.c_str());
+
+    const core::Weights a = straight.model().weights(), b = resumed.model().weights();
+    for (const auto& [name, t] : a.tensors) {
+        CAPTURE(name);
+        CHECK(reference::max_abs_diff(b.tensors.at(name).values, t.values) == 0.0);
+    }
+}
+
+TEST_CASE("trainer: exported weights run in the engine exactly as in the trainer")
+{
+    SyntheticCrops source;
+    core::train::Trainer trainer(tiny_model(), tiny_options(core::train::LossKind::L2), source);
+    for (int i = 0; i < 20; ++i) trainer.step();
+    const std::string path = "export_test.safetensors";
+    trainer.model({{"trained", "true"}}).weights().save(path);
+    const core::Model exported = core::Model::load(path);
+    std::remove(path.c_str());
+    CHECK(exported.trained());
+
+    // The trainer's forward on one crop, and the engine's whole-image inference.
+    core::train::TrainCrop crop;
+    source.sample(99, 0, 16, crop);
+    core::Engine engine;
+    TrainNetwork net(engine, exported, 1, 16, 16);
+    core::InputImages in;
+    in.color = core::ImageView::packed(crop.color.data(), 16, 16, 3);
+    in.albedo = core::ImageView::packed(crop.albedo.data(), 16, 16, 3);
+    net.set_input(0, in, crop.scale);
+    net.forward();
+    const std::vector<float> planar = net.output();
+    core::FilterOptions fo;
+    fo.precision = core::Precision::FP32;
+    fo.exposure = 1.f;
+    core::UNetFilter filter(exported, fo);
+    std::vector<float> out(16 * 16 * 3);
+    filter.execute(in, core::ImageView::packed(out.data(), 16, 16, 3));
+    double diff = 0;
+    for (int p = 0; p < 256; ++p)
+        for (int c = 0; c < 3; ++c)
+            diff = std::max(diff, double(std::fabs(out[p * 3 + c] - planar[c * 256 + p])));
+    CHECK(diff < 1e-5);
 }

@@ -1,0 +1,43 @@
+// SPDX-License-Identifier: Apache-2.0
+// Training losses on planar [batch][3][height][width] images in the network's
+// (transfer-function) space, each with its gradient written by hand.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace specden::core::train {
+
+/// mix: Zhao et al. 2017, alpha * (1 - MS-SSIM) + (1 - alpha) * L1, alpha = 0.84.
+/// l1, l2: mean absolute / squared error. luma-chroma: L1 on Y and on U, V after a
+/// 3x3 matrix (the caller passes the YUV matrix it took from OCIO), weighted apart.
+enum class LossKind { Mix, L1, L2, LumaChroma };
+
+const char* name_of(LossKind k);
+/// Throws specden::Error naming the value.
+LossKind parse_loss(const std::string& text);
+
+struct LossOptions {
+    LossKind kind = LossKind::Mix;
+    double alpha = 0.84;
+    double luma_weight = 1.0, chroma_weight = 1.0;
+    /// Row-major YUV-from-RGB matrix for LumaChroma; BT.709 until the caller sets it.
+    std::array<double, 9> yuv_from_rgb = {0.2126,   0.7152,    0.0722,    -0.114572, -0.385428,
+                                          0.5,      0.5,       -0.454153, -0.045847};
+};
+
+/// MS-SSIM as Zhao et al. compute it for training: per pixel, the luminance term of
+/// the widest scale times the contrast-structure terms of 5 Gaussian windows
+/// (sigma 0.5, 1, 2, 4, 8) at full resolution instead of downsampling, with
+/// C1 = 0.01^2, C2 = 0.03^2 (unit dynamic range), zero padding; averaged over pixels
+/// and channels. Returns 1 - MS-SSIM; adds d(loss)/dx * `scale` to `grad` if given.
+template <class T>
+double ms_ssim_loss(const T* x, const T* y, int planes, int height, int width, T* grad, double scale = 1.0);
+
+/// The loss of `options` and, if `grad` is given, its gradient (overwritten).
+template <class T>
+double loss_and_gradient(const LossOptions& options, const T* x, const T* y, int batch, int height,
+                         int width, T* grad);
+
+}  // namespace specden::core::train

@@ -1,0 +1,143 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "trainer.h"
+
+#include "core/error.h"
+
+#include <chrono>
+#include <cmath>
+#include <future>
+
+namespace specden::core::train {
+
+// The next step's batch is prepared on a worker thread while this step computes.
+struct Trainer::Prefetch {
+    int64_t step = -1;
+    std::future<std::vector<TrainCrop>> batch;
+};
+
+Trainer::Trainer(Model initial, const TrainerOptions& options, const CropSource& source)
+    : m_initial(std::move(initial)), m_options(options), m_source(source),
+      m_prefetch(std::make_unique<Prefetch>())
+{
+    m_net = std::make_unique<TrainNetwork>(m_engine, m_initial, options.batch, options.crop, options.crop);
+    m_adam = std::make_unique<Adam>(options.adam, m_net->params());
+}
+
+Trainer::~Trainer()
+{
+    if (m_prefetch->batch.valid())
+        m_prefetch->batch.wait();
+}
+
+void Trainer::fill_batch(int64_t step, std::vector<TrainCrop>& crops) const
+{
+    crops.resize(size_t(m_options.batch));
+    for (int i = 0; i < m_options.batch; ++i)
+        m_source.sample(step, i, m_options.crop, crops[size_t(i)]);
+}
+
+StepResult Trainer::step()
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<TrainCrop> crops;
+    if (m_prefetch->step == m_step && m_prefetch->batch.valid())
+        crops = m_prefetch->batch.get();
+    else
+        fill_batch(m_step, crops);
+    const int64_t next = m_step + 1;
+    m_prefetch->step = next;
+    m_prefetch->batch = std::async(std::launch::async, [this, next] {
+        std::vector<TrainCrop> b;
+        fill_batch(next, b);
+        return b;
+    });
+
+    const int s = m_options.crop, batch = m_options.batch;
+    const size_t plane = size_t(s) * s;
+    const TransferFunction tf(m_initial.transfer());
+    std::vector<float> target(size_t(batch) * 3 * plane);
+    for (int n = 0; n < batch; ++n) {
+        const TrainCrop& c = crops[size_t(n)];
+        InputImages in;
+        in.color = ImageView::packed(const_cast<float*>(c.color.data()), s, s, 3);
+        if (!c.albedo.empty()) in.albedo = ImageView::packed(const_cast<float*>(c.albedo.data()), s, s, 3);
+        if (!c.normal.empty()) in.normal = ImageView::packed(const_cast<float*>(c.normal.data()), s, s, 3);
+        if (!c.depth.empty()) in.depth = ImageView::packed(const_cast<float*>(c.depth.data()), s, s, 1);
+        m_net->set_input(n, in, c.scale);
+        // The loss lives in the network's space: the reference goes through the same
+        // exposure and transfer function as the input colour.
+        std::vector<float> t(c.target);
+        for (float& v : t) v *= c.scale.exposure;
+        tf.forward_n(t.data(), int(t.size()));
+        for (size_t p = 0; p < plane; ++p)
+            for (int ch = 0; ch < 3; ++ch)
+                target[(size_t(n) * 3 + ch) * plane + p] = t[p * 3 + ch];
+    }
+    m_net->forward();
+    const std::vector<float> out = m_net->output();
+    std::vector<float> grad(out.size());
+    StepResult r;
+    r.step = m_step;
+    r.loss = loss_and_gradient(m_options.loss, out.data(), target.data(), batch, s, s, grad.data());
+    m_net->backward(grad);
+    r.skipped = !std::isfinite(r.loss) || !gradients_finite(m_net->params());
+    if (!r.skipped) {
+        m_adam->update(m_net->params(), m_step);
+        m_net->upload_weights();
+    }
+    ++m_step;
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+}
+
+Model Trainer::model(const std::map<std::string, std::string>& extra) const
+{
+    Weights w = m_net->weights();
+    w.source = "<training step " + std::to_string(m_step) + ">";
+    for (const auto& [k, v] : extra)
+        w.metadata[k] = v;
+    return Model::from_weights(std::move(w));
+}
+
+void Trainer::save_checkpoint(const std::string& path) const
+{
+    Weights w = m_net->weights();
+    w.metadata["checkpoint_step"] = std::to_string(m_step);
+    const auto& params = m_net->params();
+    for (size_t i = 0; i < params.size(); ++i) {
+        const Param& p = params[i];
+        for (int part = 0; part < 2; ++part) {
+            const std::string key = p.name + (part ? ".bias" : ".weight");
+            const std::vector<int64_t> shape = part ? std::vector<int64_t>{p.out_channels}
+                                                    : std::vector<int64_t>{p.out_channels, p.in_channels, 3, 3};
+            w.tensors["adam_m." + key] = {shape, m_adam->first_moments()[2 * i + part]};
+            w.tensors["adam_v." + key] = {shape, m_adam->second_moments()[2 * i + part]};
+        }
+    }
+    w.save(path);
+}
+
+void Trainer::load_checkpoint(const std::string& path)
+{
+    Weights w = Weights::load(path);
+    const auto it = w.metadata.find("checkpoint_step");
+    if (it == w.metadata.end())
+        SPECDEN_ERROR(path, ": not a specden-train checkpoint (no \"checkpoint_step\")");
+    if (w.meta("network") != m_initial.weights().meta("network"))
+        SPECDEN_ERROR(path, ": checkpoint is for another network (", w.meta("network"), ")");
+    auto& params = m_net->params();
+    for (size_t i = 0; i < params.size(); ++i) {
+        Param& p = params[i];
+        const std::vector<int64_t> wshape{p.out_channels, p.in_channels, 3, 3}, bshape{p.out_channels};
+        p.weights = w.require(p.name + ".weight", wshape).values;
+        p.bias = w.require(p.name + ".bias", bshape).values;
+        m_adam->first_moments()[2 * i] = w.require("adam_m." + p.name + ".weight", wshape).values;
+        m_adam->first_moments()[2 * i + 1] = w.require("adam_m." + p.name + ".bias", bshape).values;
+        m_adam->second_moments()[2 * i] = w.require("adam_v." + p.name + ".weight", wshape).values;
+        m_adam->second_moments()[2 * i + 1] = w.require("adam_v." + p.name + ".bias", bshape).values;
+    }
+    m_net->upload_weights();
+    m_step = std::stoll(it->second);
+}
+
+}  // namespace specden::core::train
