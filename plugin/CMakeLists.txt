@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # specden: the public library (ImageBufAlgo-style calls) and the specden command.
-add_library(specden STATIC aov.cpp denoise.cpp eval.cpp prepare.cpp)
+add_library(specden STATIC aov.cpp denoise.cpp eval.cpp prepare.cpp train/dataset.cpp)
 add_library(specden::specden ALIAS specden)
 target_compile_features(specden PUBLIC cxx_std_17)
 target_include_directories(specden
@@ -18,6 +18,11 @@ target_include_directories(specden_cli PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(specden_cli PRIVATE specden specden_ocio specden_core OpenImageIO::OpenImageIO)
 target_compile_options(specden_cli PRIVATE -Wall -Wextra)
 
-install(TARGETS specden_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+add_executable(specden-train cli/train_main.cpp)
+target_include_directories(specden-train PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(specden-train PRIVATE specden specden_ocio specden_core OpenImageIO::OpenImageIO)
+target_compile_options(specden-train PRIVATE -Wall -Wextra)
+
+install(TARGETS specden_cli specden-train RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${SPECDEN_SOURCE_MODELS_DIR}/ DESTINATION ${SPECDEN_MODELS_INSTALL_DIR}
         FILES_MATCHING PATTERN "*.safetensors")

@@ -34,11 +34,15 @@ std::vector<float> packed_channels(const OIIO::ImageBuf& buf, const std::vector<
 
 void force_read(const OIIO::ImageBuf& buf, const std::string& name)
 {
-    // ImageBuf reads lazily; force it so a truncated file fails here, with its name.
+    // ImageBuf reads lazily through the image cache, and a truncated file then
+    // yields zeros without an error; a forced read fails here, with the file's name.
     if (!buf.initialized())
         SPECDEN_ERROR(name, ": image is not initialised",
                       buf.has_error() ? ": " + buf.geterror() : std::string());
-    if (!const_cast<OIIO::ImageBuf&>(buf).read())
+    // Buffers already in memory (read, or edited by the caller) are left alone.
+    const bool in_memory =
+        buf.storage() == OIIO::ImageBuf::LOCALBUFFER || buf.storage() == OIIO::ImageBuf::APPBUFFER;
+    if (!in_memory && !const_cast<OIIO::ImageBuf&>(buf).read(0, 0, true, OIIO::TypeDesc::FLOAT))
         SPECDEN_ERROR(name, ": ", buf.geterror());
 }
 

@@ -6,6 +6,7 @@ add_executable(specden_tests
   main.cpp
   reference/naive.cpp
   arena_planner_test.cpp
+  dataset_test.cpp
   denoise_test.cpp
   metrics_test.cpp
   network_test.cpp

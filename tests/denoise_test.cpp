@@ -174,3 +174,15 @@ TEST_CASE("command: a chain denoises and writes; bad input fails and loses nothi
     for (auto& e : fs::recursive_directory_iterator(dir)) files += e.is_regular_file();
     CHECK(files == 3);  // out.exr, in.exr, bad.safetensors
 }
+
+TEST_CASE("denoise: a truncated EXR is an error naming the file, and nothing is written")
+{
+    const std::string dir = scratch("truncated");
+    const std::string bad = dir + "/cut.exr";
+    fs::copy_file(fixture, bad);
+    fs::resize_file(bad, fs::file_size(bad) / 2);
+    const std::string err = run_error({bad, "--denoise:model=" + model, "-o", dir + "/out.exr"});
+    CAPTURE(err);
+    CHECK(err.find("cut.exr") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir + "/out.exr"));
+}

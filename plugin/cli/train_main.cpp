@@ -1,0 +1,246 @@
+// SPDX-License-Identifier: Apache-2.0
+// specden-train: trains a specden network on a dataset folder, with progress,
+// validation, checkpoints that resume exactly, and export to a weights file.
+#include "core/error.h"
+#include "core/image_stats.h"
+#include "core/json.h"
+#include "core/metrics.h"
+#include "ocio/yuv.h"
+#include "plugin/prepare.h"
+#include "plugin/train/dataset.h"
+
+#include <OpenImageIO/argparse.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+using namespace specden;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Scores {
+    double psnr = 0, ssim = 0;
+    int images = 0;
+};
+
+/// PSNR and SSIM of the model on whole validation images, with the engine's tiled
+/// inference (fp32, so the scores do not depend on the CPU).
+Scores validate(const core::Model& model, const std::vector<EvalCase>& cases, const Aux& channels)
+{
+    Scores s;
+    core::FilterOptions fo;
+    fo.precision = core::Precision::FP32;
+    core::UNetFilter filter(model, fo);
+    for (const EvalCase& c : cases) {
+        OIIO::ImageBuf noisy(c.noisy_path), ref(c.ref_path);
+        Prepared p = prepare_denoise(noisy, channels, model.features(), {});
+        Prepared r = prepare_denoise(ref, channels, core::Features{}, p.roi);
+        const int w = p.roi.width(), h = p.roi.height();
+        std::vector<float> out(size_t(w) * h * 3);
+        filter.execute(p.images(), core::ImageView::packed(out.data(), w, h, 3));
+        const auto gt = core::ImageView::packed(r.color.data(), w, h, 3);
+        const float exposure = core::auto_exposure(gt);
+        const std::vector<float> a = core::display_from_linear(core::ImageView::packed(out.data(), w, h, 3), exposure);
+        const std::vector<float> b = core::display_from_linear(gt, exposure);
+        s.psnr += core::psnr_from_mse(core::mse(a, b));
+        s.ssim += core::ssim(a, b, w, h, 3);
+        ++s.images;
+    }
+    if (s.images) {
+        s.psnr /= s.images;
+        s.ssim /= s.images;
+    }
+    return s;
+}
+
+std::string duration(double seconds)
+{
+    const long t = long(seconds);
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%02ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+    return buf;
+}
+
+/// The YUV matrix of the config's YUV space, read off OCIO by converting the basis.
+std::array<double, 9> yuv_matrix(const std::string& config, const std::string& working, const std::string& yuv)
+{
+    ocio::ColorConfig cfg(config);
+    ocio::YuvTransform t(cfg, working, yuv);
+    std::vector<float> basis = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    t.yuv_from_working(core::ImageView::packed(basis.data(), 3, 1, 3));
+    std::array<double, 9> m{};
+    for (int col = 0; col < 3; ++col)
+        for (int row = 0; row < 3; ++row)
+            m[row * 3 + col] = basis[col * 3 + row];
+    return m;
+}
+
+int run(int argc, const char** argv)
+{
+    OIIO::ArgParse ap;
+    ap.intro("specden-train -- trains a specden network on spectral renders")
+        .usage("specden-train --data DIR -o OUT.safetensors [options]")
+        .exit_on_error(false);
+    ap.arg("--data DIR").help("Dataset folder: scene folders with ref.exr and sppNNNN.exr").defaultval("");
+    ap.arg("--val-scenes LIST").dest("val_scenes").help("Scene ids held out for validation, e.g. 1012-1015").defaultval("");
+    ap.arg("--net NAME").help("srd, balanced, or a JSON file with a network description").defaultval("srd");
+    ap.arg("--features LIST").help("Input features").defaultval("color,albedo,normal,depth");
+    ap.arg("--transfer NAME").help("pu, log or linear").defaultval("pu");
+    ap.arg("--loss NAME").help("mix (0.84 MS-SSIM + 0.16 L1), l1, l2 or luma-chroma").defaultval("mix");
+    ap.arg("--luma-weight W").dest("luma_weight").help("luma-chroma: weight of Y").defaultval(1.0f);
+    ap.arg("--chroma-weight W").dest("chroma_weight").help("luma-chroma: weight of U, V").defaultval(1.0f);
+    ap.arg("--steps N").help("Optimiser steps").defaultval(1000);
+    ap.arg("--batch N").help("Crops per step").defaultval(8);
+    ap.arg("--crop PX").help("Crop size (multiple of the network's alignment)").defaultval(128);
+    ap.arg("--lr RATE").help("Peak learning rate").defaultval(1e-3f);
+    ap.arg("--warmup N").help("Warm-up steps").defaultval(100);
+    ap.arg("--seed N").help("Seed of initialisation and sampling").defaultval(1);
+    ap.arg("--log-every N").dest("log_every").help("Progress line every N steps").defaultval(10);
+    ap.arg("--val-every N").dest("val_every").help("Validate every N steps (0 = only at the end)").defaultval(0);
+    ap.arg("--checkpoint FILE").help("Checkpoint file (default: OUT with .ckpt)").defaultval("");
+    ap.arg("--checkpoint-every N").dest("checkpoint_every").help("Checkpoint every N steps").defaultval(100);
+    ap.arg("--resume FILE").help("Continue from a checkpoint").defaultval("");
+    ap.arg("--init FILE").help("Start from these weights instead of He initialisation").defaultval("");
+    ap.arg("--ocio FILE").help("OCIO config for the luma-chroma matrix").defaultval("");
+    ap.arg("-o FILE").dest("output").help("Trained weights file to write").defaultval("");
+    if (ap.parse_args(argc, argv) < 0)
+        SPECDEN_ERROR(ap.geterror());
+    const std::string data = ap["data"].get(), output = ap["output"].get();
+    if (data.empty() || output.empty())
+        SPECDEN_ERROR("--data DIR and -o OUT.safetensors are required (see --help)");
+    const std::string checkpoint_opt = ap["checkpoint"].get();
+    const std::string checkpoint = checkpoint_opt.empty() ? output + ".ckpt" : checkpoint_opt;
+    if (fs::exists(output) && fs::equivalent(output, data))
+        SPECDEN_ERROR(output, ": output is the dataset folder");
+
+    core::UNetDesc net;
+    const std::string net_name = ap["net"].get();
+    if (net_name == "srd" || net_name == "balanced") {
+        net = core::UNetDesc::by_name(net_name);
+    } else {
+        std::ifstream in(net_name);
+        if (!in) SPECDEN_ERROR(net_name, ": not srd, balanced or a readable network description");
+        std::stringstream ss;
+        ss << in.rdbuf();
+        net = core::UNetDesc::from_json(ss.str(), net_name);
+    }
+    const core::Features features = core::Features::parse(ap["features"].get());
+    const core::TransferKind transfer = core::parse_transfer(ap["transfer"].get());
+    const uint32_t seed = uint32_t(ap["seed"].get<int>());
+    core::Model initial = ap["init"].get().empty() ? core::Model::untrained(net, features, transfer, seed)
+                                                   : core::Model::load(ap["init"].get());
+
+    core::train::TrainerOptions to;
+    to.batch = ap["batch"].get<int>();
+    to.crop = ap["crop"].get<int>();
+    to.loss.kind = core::train::parse_loss(ap["loss"].get());
+    to.loss.luma_weight = ap["luma_weight"].get<float>();
+    to.loss.chroma_weight = ap["chroma_weight"].get<float>();
+    if (to.loss.kind == core::train::LossKind::LumaChroma)
+        to.loss.yuv_from_rgb = yuv_matrix(ap["ocio"].get(), "lin_rec709", "yuv_bt709");
+    const int64_t steps = ap["steps"].get<int>();
+    to.adam.learning_rate = ap["lr"].get<float>();
+    to.adam.warmup_steps = ap["warmup"].get<int>();
+    to.adam.total_steps = steps;
+    if (to.batch < 1 || to.crop < initial.net().alignment_px() || steps < 1)
+        SPECDEN_ERROR("batch, crop and steps must be positive (crop at least ", initial.net().alignment_px(), ")");
+
+    DatasetOptions dopt;
+    dopt.dir = data;
+    dopt.val_scenes = ap["val_scenes"].get();
+    dopt.features = initial.features();
+    dopt.seed = seed;
+    std::printf("specden-train: reading %s\n", data.c_str());
+    std::fflush(stdout);
+    Dataset dataset(dopt);
+    if (to.crop > dataset.min_size())
+        SPECDEN_ERROR("crop ", to.crop, " is larger than the smallest training image (", dataset.min_size(), " px)");
+    std::printf("specden-train: %zu training scenes (%zu images), %zu validation images; network %s on %s, loss %s\n",
+                dataset.scene_count(), dataset.image_count(), dataset.validation_cases().size(),
+                initial.net().name.c_str(), initial.features().to_string().c_str(),
+                core::train::name_of(to.loss.kind));
+
+    core::train::Trainer trainer(initial, to, dataset);
+    if (!ap["resume"].get().empty()) {
+        trainer.load_checkpoint(ap["resume"].get());
+        std::printf("specden-train: resumed %s at step %lld\n", ap["resume"].get().c_str(),
+                    (long long)trainer.next_step());
+    }
+    const int log_every = std::max(1, ap["log_every"].get<int>());
+    const int val_every = ap["val_every"].get<int>(), ckpt_every = ap["checkpoint_every"].get<int>();
+    const auto start = std::chrono::steady_clock::now();
+    const int64_t first = trainer.next_step();
+    double loss_sum = 0, window_seconds = 0;
+    int window = 0, skipped = 0;
+    double last_loss = 0;
+    while (trainer.next_step() < steps) {
+        core::train::StepResult r = trainer.step();
+        if (r.skipped) {
+            ++skipped;
+            std::printf("specden-train: step %lld skipped: NaN or Inf gradients\n", (long long)r.step);
+        }
+        loss_sum += r.loss;
+        window_seconds += r.seconds;
+        ++window;
+        const int64_t done = trainer.next_step();
+        if (done % log_every == 0 || done == steps) {
+            last_loss = loss_sum / window;
+            const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            const double per_step = elapsed / double(done - first);
+            std::printf("step %lld/%lld  loss %.5f  %.1f samples/s  lr %.2e  ETA %s\n", (long long)done,
+                        (long long)steps, last_loss, window * to.batch / window_seconds,
+                        core::train::learning_rate(to.adam, done - 1), duration(per_step * double(steps - done)).c_str());
+            std::fflush(stdout);
+            loss_sum = window_seconds = 0;
+            window = 0;
+        }
+        if (ckpt_every > 0 && done % ckpt_every == 0)
+            trainer.save_checkpoint(checkpoint);
+        if (val_every > 0 && done % val_every == 0 && !dataset.validation_cases().empty()) {
+            Scores v = validate(trainer.model(), dataset.validation_cases(), dopt.channels);
+            std::printf("validation at step %lld: PSNR %.3f dB, SSIM %.4f over %d images\n", (long long)done, v.psnr,
+                        v.ssim, v.images);
+            std::fflush(stdout);
+        }
+    }
+    trainer.save_checkpoint(checkpoint);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    Scores v;
+    if (!dataset.validation_cases().empty())
+        v = validate(trainer.model(), dataset.validation_cases(), dopt.channels);
+
+    char provenance[1024];
+    std::snprintf(provenance, sizeof provenance,
+                  "specden-train: dataset %s (%zu scenes, validation %s); loss %s; %lld steps, batch %d, crop %d, "
+                  "lr %.3g, warm-up %lld, seed %u; this run %.0f s at %.1f samples/s; final training loss %.5f; "
+                  "validation PSNR %.3f dB, SSIM %.4f over %d images",
+                  fs::path(data).filename().string().c_str(), dataset.scene_count(),
+                  dopt.val_scenes.empty() ? "none" : dopt.val_scenes.c_str(), core::train::name_of(to.loss.kind),
+                  (long long)steps, to.batch, to.crop, to.adam.learning_rate, (long long)to.adam.warmup_steps, seed,
+                  wall, double(steps - first) * to.batch / wall, last_loss, v.psnr, v.ssim, v.images);
+    core::Model trained = trainer.model({{"trained", "true"},
+                                         {"provenance", provenance},
+                                         {"train_steps", std::to_string(steps)},
+                                         {"train_loss", core::train::name_of(to.loss.kind)},
+                                         {"val_psnr", std::to_string(v.psnr)},
+                                         {"val_ssim", std::to_string(v.ssim)}});
+    trained.weights().save(output);
+    std::printf("specden-train: wrote %s (%d skipped steps)\n%s\n", output.c_str(), skipped, provenance);
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, const char** argv)
+{
+    try {
+        return run(argc, argv);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "specden-train: error: %s\n", e.what());
+        return 1;
+    }
+}

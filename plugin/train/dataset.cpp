@@ -1,0 +1,129 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "plugin/train/dataset.h"
+
+#include "core/error.h"
+#include "core/image_stats.h"
+#include "plugin/prepare.h"
+
+#include <algorithm>
+#include <map>
+#include <random>
+
+namespace specden {
+
+Dataset::Dataset(const DatasetOptions& options) : m_options(options)
+{
+    const std::vector<EvalCase> all = find_eval_cases(options.dir, "");
+    std::vector<EvalCase> train;
+    if (!options.val_scenes.empty())
+        m_val = find_eval_cases(options.dir, options.val_scenes);
+    for (const EvalCase& c : all) {
+        const bool is_val = std::any_of(m_val.begin(), m_val.end(),
+                                        [&](const EvalCase& v) { return v.scene == c.scene; });
+        if (!is_val) train.push_back(c);
+    }
+    if (train.empty())
+        SPECDEN_ERROR(options.dir, ": no training scenes left after holding out ", options.val_scenes);
+
+    std::map<std::string, const std::vector<float>*> refs;
+    std::map<std::string, float> exposures;
+    for (const EvalCase& c : train) {
+        if (!refs.count(c.ref_path)) {
+            OIIO::ImageBuf ref(c.ref_path);
+            Prepared r = prepare_denoise(ref, options.channels, core::Features{}, {});
+            m_references.push_back(std::make_unique<std::vector<float>>(std::move(r.color)));
+            refs[c.ref_path] = m_references.back().get();
+            // Exposure normalised from the reference, as the issue asks; inference
+            // estimates it from the noisy colour, which has the same mean.
+            exposures[c.ref_path] = core::auto_exposure(
+                core::ImageView::packed(m_references.back()->data(), r.roi.width(), r.roi.height(), 3));
+        }
+        OIIO::ImageBuf noisy(c.noisy_path);
+        Prepared p = prepare_denoise(noisy, options.channels, options.features, {});
+        SceneImage img;
+        img.scene = c.scene;
+        img.path = c.noisy_path;
+        img.spp = c.spp;
+        img.width = p.roi.width();
+        img.height = p.roi.height();
+        if (refs[c.ref_path]->size() != size_t(img.width) * img.height * 3)
+            SPECDEN_ERROR(c.ref_path, ": reference size differs from ", c.noisy_path);
+        img.color = std::move(p.color);
+        img.albedo = std::move(p.albedo);
+        img.normal = std::move(p.normal);
+        img.depth = std::move(p.depth);
+        img.reference = refs[c.ref_path];
+        img.scale.exposure = exposures[c.ref_path];
+        if (!img.depth.empty()) {
+            const float d = core::max_depth(core::ImageView::packed(img.depth.data(), img.width, img.height, 1));
+            img.scale.depth_scale = d > 0 ? 1.f / d : 1.f;
+        }
+        m_images.push_back(std::move(img));
+    }
+    std::vector<std::string> scenes;
+    for (const auto& i : m_images) scenes.push_back(i.scene);
+    std::sort(scenes.begin(), scenes.end());
+    m_scene_count = size_t(std::unique(scenes.begin(), scenes.end()) - scenes.begin());
+}
+
+int Dataset::min_size() const
+{
+    int s = 1 << 30;
+    for (const auto& i : m_images) s = std::min({s, i.width, i.height});
+    return s;
+}
+
+void Dataset::sample(int64_t step, int index, int size, core::train::TrainCrop& crop) const
+{
+    std::mt19937_64 rng(m_options.seed * 0x9E3779B97F4A7C15ull + uint64_t(step) * 1000003ull + uint64_t(index));
+    auto pick = [&](uint64_t n) { return uint64_t(rng() % n); };
+    const SceneImage& img = m_images[pick(m_images.size())];
+    if (size > img.width || size > img.height)
+        SPECDEN_ERROR(img.path, ": ", img.width, "x", img.height, " is smaller than the crop size ", size);
+    const int x0 = int(pick(uint64_t(img.width - size + 1))), y0 = int(pick(uint64_t(img.height - size + 1)));
+    const bool flip_x = rng() & 1, flip_y = rng() & 1, transpose = rng() & 1;
+    int perm[3] = {0, 1, 2};
+    std::shuffle(perm, perm + 3, rng);
+
+    crop.size = size;
+    crop.scale = img.scale;
+    const size_t n = size_t(size) * size;
+    auto take = [&](const std::vector<float>& src, int channels, std::vector<float>& dst, bool permute,
+                    bool normal) {
+        if (src.empty()) {
+            dst.clear();
+            return;
+        }
+        dst.resize(n * size_t(channels));
+        for (int y = 0; y < size; ++y)
+            for (int x = 0; x < size; ++x) {
+                int sx = transpose ? y : x, sy = transpose ? x : y;
+                if (flip_x) sx = size - 1 - sx;
+                if (flip_y) sy = size - 1 - sy;
+                const float* p = &src[(size_t(y0 + sy) * img.width + x0 + sx) * channels];
+                float* d = &dst[(size_t(y) * size + x) * channels];
+                for (int c = 0; c < channels; ++c)
+                    d[c] = p[permute ? perm[c] : c];
+                if (normal) {
+                    // Camera-space normals follow the geometry. Pixels were fetched
+                    // through flip(transpose(x, y)), so vectors map by the inverse:
+                    // flips first, then the transpose. Camera y is up while image y is
+                    // down, so an image transpose maps (x, y) to (-y, -x).
+                    if (flip_x) d[0] = -d[0];
+                    if (flip_y) d[1] = -d[1];
+                    if (transpose) {
+                        const float nx = d[0];
+                        d[0] = -d[1];
+                        d[1] = -nx;
+                    }
+                }
+            }
+    };
+    take(img.color, 3, crop.color, true, false);
+    take(img.albedo, 3, crop.albedo, true, false);
+    take(img.normal, 3, crop.normal, false, true);
+    take(img.depth, 1, crop.depth, false, false);
+    take(*img.reference, 3, crop.target, true, false);
+}
+
+}  // namespace specden

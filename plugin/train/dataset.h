@@ -1,0 +1,57 @@
+// SPDX-License-Identifier: Apache-2.0
+// Training data from a folder in the dataset's layout (scene folders holding
+// ref.exr and sppNNNN.exr), decoded once and kept in memory.
+#pragma once
+
+#include "core/train/trainer.h"
+#include "plugin/eval.h"
+
+#include <string>
+#include <vector>
+
+namespace specden {
+
+struct DatasetOptions {
+    std::string dir;
+    /// Scene ids and ranges held out for validation ("1012-1015"); never trained on.
+    std::string val_scenes;
+    core::Features features = core::Features::all();
+    /// Channel names overriding discovery (pbrt-v4's names are found by default).
+    Aux channels;
+    uint64_t seed = 1;
+};
+
+/// One render of a scene, packed: colour, AOVs and the scene's reference.
+struct SceneImage {
+    std::string scene, path;
+    int spp = 0, width = 0, height = 0;
+    std::vector<float> color, albedo, normal, depth;
+    const std::vector<float>* reference = nullptr;
+    core::InputScale scale;  ///< exposure from the reference, depth from this render
+};
+
+class Dataset : public core::train::CropSource {
+public:
+    /// Reads every training image; throws specden::Error naming the file that is
+    /// missing, truncated or lacks a channel. Validation cases are only listed.
+    explicit Dataset(const DatasetOptions& options);
+
+    const std::vector<EvalCase>& validation_cases() const { return m_val; }
+    size_t scene_count() const { return m_scene_count; }
+    size_t image_count() const { return m_images.size(); }
+    int min_size() const;
+
+    /// A random crop of a random training image at a random spp level, with random
+    /// flips, transpose and colour-channel permutation (colour, albedo and reference
+    /// alike; normals follow the geometry). Deterministic in (seed, step, index).
+    void sample(int64_t step, int index, int size, core::train::TrainCrop& crop) const override;
+
+private:
+    DatasetOptions m_options;
+    std::vector<EvalCase> m_val;
+    std::vector<std::unique_ptr<std::vector<float>>> m_references;
+    std::vector<SceneImage> m_images;
+    size_t m_scene_count = 0;
+};
+
+}  // namespace specden
