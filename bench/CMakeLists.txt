@@ -3,3 +3,7 @@
 add_executable(bench_inference bench_inference.cpp)
 target_include_directories(bench_inference PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_inference PRIVATE specden_core)
+
+add_executable(bench_training bench_training.cpp)
+target_include_directories(bench_training PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(bench_training PRIVATE specden_core)

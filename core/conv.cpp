@@ -61,13 +61,13 @@ double Conv::flops() const
 {
     int logical_in = std::accumulate(m_desc.src_segments.begin(), m_desc.src_segments.end(), 0);
     return 2.0 * 9 * logical_in * m_desc.dst_channels * double(m_dst_desc.height) *
-           m_dst_desc.width;
+           m_dst_desc.width * m_dst_desc.batch;
 }
 
 double Conv::executed_flops() const
 {
     return 2.0 * 9 * m_desc.src.channels * m_dst_desc.channels * double(m_dst_desc.height) *
-           m_dst_desc.width;
+           m_dst_desc.width * m_dst_desc.batch;
 }
 
 std::vector<int> Conv::logical_of_padded_input() const

@@ -32,39 +32,161 @@ namespace {
 constexpr double sigmas[5] = {0.5, 1.0, 2.0, 4.0, 8.0};
 constexpr double c1 = 0.01 * 0.01, c2 = 0.03 * 0.03;
 
-std::vector<double> gaussian(double sigma)
+template <class A>
+std::vector<A> gaussian(double sigma)
 {
     const int r = int(std::ceil(3 * sigma));
     std::vector<double> g(2 * r + 1);
     double sum = 0;
     for (int i = -r; i <= r; ++i)
         sum += g[i + r] = std::exp(-0.5 * i * i / (sigma * sigma));
-    for (double& v : g) v /= sum;
-    return g;
+    std::vector<A> out(g.size());
+    for (size_t i = 0; i < g.size(); ++i) out[i] = A(g[i] / sum);
+    return out;
+}
+
+/// One vertical pass, row by row, so that the inner loop runs along x and vectorises.
+template <class A>
+void vertical_pass(const std::vector<A>& g, const A* in, A* out, int h, int w)
+{
+    const int r = int(g.size() / 2);
+    for (int y = 0; y < h; ++y) {
+        A* o = out + size_t(y) * w;
+        const int k0 = std::max(-r, -y), k1 = std::min(r, h - 1 - y);
+        const A* t0 = in + size_t(y + k0) * w;
+        for (int x = 0; x < w; ++x)
+            o[x] = g[k0 + r] * t0[x];
+        for (int k = k0 + 1; k <= k1; ++k) {
+            const A gk = g[k + r];
+            const A* t = in + size_t(y + k) * w;
+            for (int x = 0; x < w; ++x)
+                o[x] += gk * t[x];
+        }
+    }
+}
+
+template <class A>
+void transpose(const A* in, A* out, int h, int w)
+{
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            out[size_t(x) * h + y] = in[size_t(y) * w + x];
 }
 
 /// Separable Gaussian filter with zero padding. Symmetric kernel and zero padding
-/// make it its own adjoint, which the gradient relies on.
-void blur(const std::vector<double>& g, const std::vector<double>& in, std::vector<double>& out,
-          std::vector<double>& tmp, int h, int w)
+/// make it its own adjoint, which the gradient relies on. Both passes run
+/// vertically (with transposes between), which vectorises where a horizontal pass
+/// with per-tap bounds does not.
+template <class A>
+void blur(const std::vector<A>& g, const std::vector<A>& in, std::vector<A>& out, std::vector<A>& tmp,
+          int h, int w)
 {
-    const int r = int(g.size() / 2);
-    tmp.assign(in.size(), 0.0);
-    out.assign(in.size(), 0.0);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            double s = 0;
-            for (int k = std::max(-r, -x); k <= std::min(r, w - 1 - x); ++k)
-                s += g[k + r] * in[size_t(y) * w + x + k];
-            tmp[size_t(y) * w + x] = s;
+    const size_t n = size_t(h) * w;
+    if (tmp.size() < 2 * n) tmp.resize(2 * n);
+    if (out.size() < n) out.resize(n);
+    vertical_pass(g, in.data(), tmp.data(), h, w);
+    transpose(tmp.data(), tmp.data() + n, h, w);
+    vertical_pass(g, tmp.data() + n, tmp.data(), w, h);
+    transpose(tmp.data(), out.data(), w, h);
+}
+
+/// Sum over one plane of MS-SSIM(p); adds the gradient (times `scale`) to `gp` when
+/// given. Arithmetic is in T: float in training, double in the gradient tests.
+template <class T>
+double ms_ssim_plane(const T* xp, const T* yp, int height, int width, double per_pixel, T* gp, double scale)
+{
+    using A = T;
+    const size_t n = size_t(height) * width;
+    // Reused across calls: a training step calls this for every plane, and fresh
+    // buffers each time cost more in page faults than the filtering itself.
+    struct Workspace {
+        std::vector<A> xs, ys, xx, yy, xy, tmp, m11, m22, m12, d1, d11, d12, b1, b11, b12, lum, lum_num,
+            lum_den, gx;
+        std::vector<std::vector<A>> g, cs, mu_x, mu_y, cov, denom;
+    };
+    static thread_local Workspace ws;
+    for (auto* v : {&ws.xs, &ws.ys, &ws.xx, &ws.yy, &ws.xy, &ws.m11, &ws.m22, &ws.m12, &ws.d1, &ws.d11, &ws.d12,
+                    &ws.b1, &ws.b11, &ws.b12, &ws.lum, &ws.lum_num, &ws.lum_den, &ws.gx})
+        v->resize(n);
+    for (auto* v : {&ws.cs, &ws.mu_x, &ws.mu_y, &ws.cov, &ws.denom}) {
+        v->resize(5);
+        for (auto& e : *v) e.resize(n);
+    }
+    if (ws.g.size() != 5) {
+        ws.g.resize(5);
+        for (int j = 0; j < 5; ++j) ws.g[j] = gaussian<A>(sigmas[j]);
+    }
+    auto& [xs, ys, xx, yy, xy, tmp, m11, m22, m12, d1, d11, d12, b1, b11, b12, lum, lum_num, lum_den, gx, g, cs,
+           mu_x, mu_y, cov, denom] = ws;
+    for (size_t i = 0; i < n; ++i) {
+        xs[i] = xp[i];
+        ys[i] = yp[i];
+        xx[i] = xs[i] * xs[i];
+        yy[i] = ys[i] * ys[i];
+        xy[i] = xs[i] * ys[i];
+    }
+    for (int j = 0; j < 5; ++j) {
+        std::vector<A>&m1 = mu_x[j], &m2 = mu_y[j];
+        blur(g[j], xs, m1, tmp, height, width);
+        blur(g[j], ys, m2, tmp, height, width);
+        blur(g[j], xx, m11, tmp, height, width);
+        blur(g[j], yy, m22, tmp, height, width);
+        blur(g[j], xy, m12, tmp, height, width);
+        for (size_t i = 0; i < n; ++i) {
+            const A sx = m11[i] - m1[i] * m1[i], sy = m22[i] - m2[i] * m2[i];
+            const A sxy = m12[i] - m1[i] * m2[i];
+            cov[j][i] = 2 * sxy + A(c2);
+            denom[j][i] = sx + sy + A(c2);
+            cs[j][i] = cov[j][i] / denom[j][i];
+            if (j == 4) {
+                lum_num[i] = 2 * m1[i] * m2[i] + A(c1);
+                lum_den[i] = m1[i] * m1[i] + m2[i] * m2[i] + A(c1);
+                lum[i] = lum_num[i] / lum_den[i];
+            }
         }
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            double s = 0;
-            for (int k = std::max(-r, -y); k <= std::min(r, h - 1 - y); ++k)
-                s += g[k + r] * tmp[size_t(y + k) * w + x];
-            out[size_t(y) * w + x] = s;
+    }
+    double total = 0;
+    for (size_t i = 0; i < n; ++i) {
+        double v = lum[i];
+        for (int j = 0; j < 5; ++j) v *= cs[j][i];
+        total += v;
+    }
+    if (!gp)
+        return total;
+    // d(loss)/d(MS(p)) = -per_pixel. For each scale, the derivatives of MS with
+    // respect to the filtered moments m1 = G*x, m11 = G*x^2, m12 = G*xy give
+    // dL/dx = G*D1 + 2x (G*D11) + y (G*D12), G being its own adjoint.
+    std::fill(gx.begin(), gx.end(), A(0));
+    for (int j = 0; j < 5; ++j) {
+        for (size_t i = 0; i < n; ++i) {
+            A others = lum[i];  // product of every factor but cs_j
+            for (int k = 0; k < 5; ++k)
+                if (k != j) others *= cs[k][i];
+            const A dcs = A(-per_pixel) * others;                        // dL/dcs_j
+            const A dcs_dsxy = 2 / denom[j][i];                          // dcs/d sigma_xy
+            const A dcs_dsx = -cov[j][i] / (denom[j][i] * denom[j][i]);  // dcs/d sigma_x^2
+            // sigma_x^2 = m11 - m1^2, sigma_xy = m12 - m1 m2
+            d1[i] = dcs * (dcs_dsxy * -mu_y[j][i] + dcs_dsx * -2 * mu_x[j][i]);
+            d11[i] = dcs * dcs_dsx;
+            d12[i] = dcs * dcs_dsxy;
+            if (j == 4) {
+                A prod = 1;
+                for (int k = 0; k < 5; ++k) prod *= cs[k][i];
+                const A dl = A(-per_pixel) * prod;
+                const A dl_dm1 =
+                    (2 * mu_y[j][i] * lum_den[i] - lum_num[i] * 2 * mu_x[j][i]) / (lum_den[i] * lum_den[i]);
+                d1[i] += dl * dl_dm1;
+            }
         }
+        blur(g[j], d1, b1, tmp, height, width);
+        blur(g[j], d11, b11, tmp, height, width);
+        blur(g[j], d12, b12, tmp, height, width);
+        for (size_t i = 0; i < n; ++i)
+            gx[i] += b1[i] + 2 * xs[i] * b11[i] + ys[i] * b12[i];
+    }
+    for (size_t i = 0; i < n; ++i)
+        gp[i] += T(double(gx[i]) * scale);
+    return total;
 }
 
 }  // namespace
@@ -75,93 +197,11 @@ double ms_ssim_loss(const T* x, const T* y, int planes, int height, int width, T
     const size_t n = size_t(height) * width;
     const double per_pixel = 1.0 / (double(n) * planes);
     double total = 0;
-    std::vector<double> xs(n), ys(n), xx(n), yy(n), xy(n), tmp;
-    std::vector<double> m1, m2, m11, m22, m12, d1(n), d11(n), d12(n), b1, b11, b12;
-    std::vector<std::vector<double>> g(5);
-    for (int j = 0; j < 5; ++j) g[j] = gaussian(sigmas[j]);
-    for (int p = 0; p < planes; ++p) {
-        const T* xp = x + p * n;
-        const T* yp = y + p * n;
-        for (size_t i = 0; i < n; ++i) {
-            xs[i] = double(xp[i]);
-            ys[i] = double(yp[i]);
-            xx[i] = xs[i] * xs[i];
-            yy[i] = ys[i] * ys[i];
-            xy[i] = xs[i] * ys[i];
-        }
-        // Per scale: the filtered moments, cs_j, and (widest scale) l.
-        std::vector<std::vector<double>> cs(5, std::vector<double>(n)), moments_m1(5), moments_m2(5),
-            var_x(5), cov(5), denom(5);
-        std::vector<double> lum(n), lum_num(n), lum_den(n);
-        for (int j = 0; j < 5; ++j) {
-            blur(g[j], xs, m1, tmp, height, width);
-            blur(g[j], ys, m2, tmp, height, width);
-            blur(g[j], xx, m11, tmp, height, width);
-            blur(g[j], yy, m22, tmp, height, width);
-            blur(g[j], xy, m12, tmp, height, width);
-            cov[j].resize(n);
-            denom[j].resize(n);
-            for (size_t i = 0; i < n; ++i) {
-                const double sx = m11[i] - m1[i] * m1[i], sy = m22[i] - m2[i] * m2[i];
-                const double sxy = m12[i] - m1[i] * m2[i];
-                cov[j][i] = 2 * sxy + c2;
-                denom[j][i] = sx + sy + c2;
-                cs[j][i] = cov[j][i] / denom[j][i];
-                if (j == 4) {
-                    lum_num[i] = 2 * m1[i] * m2[i] + c1;
-                    lum_den[i] = m1[i] * m1[i] + m2[i] * m2[i] + c1;
-                    lum[i] = lum_num[i] / lum_den[i];
-                }
-            }
-            moments_m1[j] = m1;
-            moments_m2[j] = m2;
-        }
-        std::vector<double> ms(n);
-        for (size_t i = 0; i < n; ++i) {
-            double v = lum[i];
-            for (int j = 0; j < 5; ++j) v *= cs[j][i];
-            ms[i] = v;
-            total += v;
-        }
-        if (!grad)
-            continue;
-        // d(loss)/d(MS(p)) = -per_pixel. For each scale, the derivatives of MS with
-        // respect to the filtered moments m1 = G*x, m11 = G*x^2, m12 = G*xy give
-        // dL/dx = G*D1 + 2x (G*D11) + y (G*D12), G being its own adjoint.
-        std::vector<double> gx(n, 0.0);
-        for (int j = 0; j < 5; ++j) {
-            const std::vector<double>& mu_x = moments_m1[j];
-            const std::vector<double>& mu_y = moments_m2[j];
-            for (size_t i = 0; i < n; ++i) {
-                double others = lum[i];  // product of every factor but cs_j
-                for (int k = 0; k < 5; ++k)
-                    if (k != j) others *= cs[k][i];
-                const double dcs = -per_pixel * others;       // dL/dcs_j
-                const double dcs_dsxy = 2 / denom[j][i];       // dcs/d sigma_xy
-                const double dcs_dsx = -cov[j][i] / (denom[j][i] * denom[j][i]);  // dcs/d sigma_x^2
-                // sigma_x^2 = m11 - m1^2, sigma_xy = m12 - m1 m2
-                d1[i] = dcs * (dcs_dsxy * -mu_y[i] + dcs_dsx * -2 * mu_x[i]);
-                d11[i] = dcs * dcs_dsx;
-                d12[i] = dcs * dcs_dsxy;
-                if (j == 4) {
-                    double prod = 1;
-                    for (int k = 0; k < 5; ++k) prod *= cs[k][i];
-                    const double dl = -per_pixel * prod;
-                    const double dl_dm1 =
-                        (2 * mu_y[i] * lum_den[i] - lum_num[i] * 2 * mu_x[i]) / (lum_den[i] * lum_den[i]);
-                    d1[i] += dl * dl_dm1;
-                }
-            }
-            blur(g[j], d1, b1, tmp, height, width);
-            blur(g[j], d11, b11, tmp, height, width);
-            blur(g[j], d12, b12, tmp, height, width);
-            for (size_t i = 0; i < n; ++i)
-                gx[i] += b1[i] + 2 * xs[i] * b11[i] + ys[i] * b12[i];
-        }
-        T* gp = grad + p * n;
-        for (size_t i = 0; i < n; ++i)
-            gp[i] += T(gx[i] * scale);
-    }
+    // Planes are independent: one per thread.
+#pragma omp parallel for reduction(+ : total) schedule(dynamic)
+    for (int p = 0; p < planes; ++p)
+        total += ms_ssim_plane<T>(x + p * n, y + p * n, height, width, per_pixel, grad ? grad + p * n : nullptr,
+                                  scale);
     return 1.0 - total * per_pixel;
 }
 
