@@ -2,6 +2,7 @@
 # specden_core: the oneDNN engine. Sees neither OIIO nor OCIO.
 add_library(specden_core STATIC
   arena_planner.cpp
+  atomic_file.cpp
   conv.cpp
   engine.cpp
   features.cpp

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "weights.h"
 
+#include "atomic_file.h"
 #include "bf16.h"
 #include "error.h"
 #include "json.h"
@@ -11,7 +12,6 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 
 namespace specden::core {
 
@@ -228,23 +228,7 @@ std::string Weights::serialize(DataType dtype) const
 
 void Weights::save(const std::string& path, DataType dtype) const
 {
-    const std::string bytes = serialize(dtype);
-    const std::string tmp = path + ".tmp" + std::to_string(::getpid());
-    {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        if (!out)
-            SPECDEN_ERROR(path, ": cannot write (temporary file ", tmp, ")");
-        out.write(bytes.data(), std::streamsize(bytes.size()));
-        out.flush();
-        if (!out) {
-            std::remove(tmp.c_str());
-            SPECDEN_ERROR(path, ": write failed");
-        }
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        std::remove(tmp.c_str());
-        SPECDEN_ERROR(path, ": cannot rename temporary file into place");
-    }
+    write_file_atomically(path, serialize(dtype));
 }
 
 }  // namespace specden::core

@@ -187,6 +187,30 @@ void concat_copy(const Tensor& a, const Tensor& b, const Tensor& dst)
     }
 }
 
+/// Planar [batch][channels][h][w] <-> the blocked layout of `t` (padded channels
+/// stay 0 when packing).
+void pack_planar(const TensorDesc& t, int channels, const std::vector<float>& planar, float* blocked)
+{
+    SPECDEN_CHECK(planar.size() == size_t(t.batch) * channels * t.height * t.width);
+    std::fill_n(blocked, t.image_size() * t.batch, 0.f);
+    for (int n = 0; n < t.batch; ++n)
+        for (int c = 0; c < channels; ++c)
+            for (int y = 0; y < t.height; ++y)
+                for (int x = 0; x < t.width; ++x)
+                    blocked[t.offset(c, y, x, n)] = planar[((size_t(n) * channels + c) * t.height + y) * t.width + x];
+}
+
+std::vector<float> unpack_planar(const TensorDesc& t, int channels, const float* blocked)
+{
+    std::vector<float> planar(size_t(t.batch) * channels * t.height * t.width);
+    for (int n = 0; n < t.batch; ++n)
+        for (int c = 0; c < channels; ++c)
+            for (int y = 0; y < t.height; ++y)
+                for (int x = 0; x < t.width; ++x)
+                    planar[((size_t(n) * channels + c) * t.height + y) * t.width + x] = blocked[t.offset(c, y, x, n)];
+    return planar;
+}
+
 void add_into(float* dst, const float* src, size_t count)
 {
 #pragma omp parallel for schedule(static)
@@ -211,15 +235,7 @@ void TrainNetwork::set_input(int n, const InputImages& crop, const InputScale& s
 void TrainNetwork::set_input_planar(const std::vector<float>& values)
 {
     const TensorInfo& t = m_tensors[m_input_id];
-    const int c = t.segments[0];
-    SPECDEN_CHECK(values.size() == size_t(m_batch) * c * m_height * m_width);
-    std::fill_n(t.value, t.desc.image_size() * m_batch, 0.f);
-    for (int n = 0; n < m_batch; ++n)
-        for (int ch = 0; ch < c; ++ch)
-            for (int y = 0; y < m_height; ++y)
-                for (int x = 0; x < m_width; ++x)
-                    t.value[t.desc.offset(ch, y, x, n)] =
-                        values[((size_t(n) * c + ch) * m_height + y) * m_width + x];
+    pack_planar(t.desc, t.segments[0], values, t.value);
 }
 
 void TrainNetwork::forward()
@@ -236,29 +252,15 @@ void TrainNetwork::forward()
 std::vector<float> TrainNetwork::output() const
 {
     const TensorInfo& t = m_tensors[m_output_id];
-    const int c = t.segments[0];
-    std::vector<float> out(size_t(m_batch) * c * m_height * m_width);
-    for (int n = 0; n < m_batch; ++n)
-        for (int ch = 0; ch < c; ++ch)
-            for (int y = 0; y < m_height; ++y)
-                for (int x = 0; x < m_width; ++x)
-                    out[((size_t(n) * c + ch) * m_height + y) * m_width + x] =
-                        t.value[t.desc.offset(ch, y, x, n)];
-    return out;
+    return unpack_planar(t.desc, t.segments[0], t.value);
 }
 
 std::vector<float> TrainNetwork::input_gradient() const
 {
     const TensorInfo& t = m_tensors[m_input_id];
-    const int c = t.segments[0];
-    std::vector<float> out(size_t(m_batch) * c * m_height * m_width);
-    for (int n = 0; n < m_batch; ++n)
-        for (int ch = 0; ch < c; ++ch)
-            for (int y = 0; y < m_height; ++y)
-                for (int x = 0; x < m_width; ++x)
-                    out[((size_t(n) * c + ch) * m_height + y) * m_width + x] =
-                        t.diff_written ? t.diff[t.desc.offset(ch, y, x, n)] : 0.f;
-    return out;
+    if (!t.diff_written)
+        return std::vector<float>(size_t(m_batch) * t.segments[0] * m_height * m_width, 0.f);
+    return unpack_planar(t.desc, t.segments[0], t.diff);
 }
 
 void TrainNetwork::backward(const std::vector<float>& diff_output)
@@ -266,15 +268,7 @@ void TrainNetwork::backward(const std::vector<float>& diff_output)
     for (TensorInfo& t : m_tensors)
         t.diff_written = false;
     TensorInfo& out = m_tensors[m_output_id];
-    const int oc = out.segments[0];
-    SPECDEN_CHECK(diff_output.size() == size_t(m_batch) * oc * m_height * m_width);
-    std::fill_n(out.diff, out.desc.image_size() * m_batch, 0.f);
-    for (int n = 0; n < m_batch; ++n)
-        for (int ch = 0; ch < oc; ++ch)
-            for (int y = 0; y < m_height; ++y)
-                for (int x = 0; x < m_width; ++x)
-                    out.diff[out.desc.offset(ch, y, x, n)] =
-                        diff_output[((size_t(n) * oc + ch) * m_height + y) * m_width + x];
+    pack_planar(out.desc, out.segments[0], diff_output, out.diff);
     out.diff_written = true;
 
     // A tensor read by two ops (a skip) gets two gradients: the first is written in

@@ -1,42 +1,19 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "plugin/cli/eval_command.h"
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "plugin/eval.h"
 #include "plugin/prepare.h"
 
 #include <OpenImageIO/argparse.h>
-#include <OpenImageIO/sysutil.h>
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <map>
 #include <unistd.h>
+#include <map>
 
 namespace specden::cli {
-
-namespace {
-
-void write_text_atomically(const std::string& path, const std::string& text)
-{
-    const std::string tmp = path + ".tmp" + std::to_string(::getpid());
-    {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        out << text;
-        out.flush();
-        if (!out) {
-            std::remove(tmp.c_str());
-            SPECDEN_ERROR(path, ": cannot write");
-        }
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        std::remove(tmp.c_str());
-        SPECDEN_ERROR(path, ": cannot rename temporary file into place");
-    }
-}
-
-}  // namespace
 
 int run_eval(const std::vector<std::string>& args)
 {
@@ -116,7 +93,7 @@ int run_eval(const std::vector<std::string>& args)
     if (output.empty()) {
         std::fputs(text.c_str(), stdout);
     } else {
-        write_text_atomically(output, text);
+        core::write_file_atomically(output, text);
         std::printf("specden eval: wrote %s\n", output.c_str());
     }
     return 0;
