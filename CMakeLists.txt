@@ -31,29 +31,8 @@ if(SPECDEN_BUILD_TESTS)
   specden_require(doctest doctest-dev)
 endif()
 
-# Debian 12's exported targets list include directories that break the build:
-# OCIO's config sits in /usr/share/cmake, so its prefix resolves to "/" ("/include"),
-# OIIO names /usr/include/opencv4 (absent without OpenCV) and /usr/include, which as
-# -isystem defeats libstdc++'s #include_next. Keep only real, non-default directories.
-function(specden_sanitise_includes target)
-  if(NOT TARGET ${target})
-    return()
-  endif()
-  get_target_property(dirs ${target} INTERFACE_INCLUDE_DIRECTORIES)
-  if(NOT dirs)
-    return()
-  endif()
-  set(kept "")
-  foreach(d IN LISTS dirs)
-    if(EXISTS "${d}" AND NOT d STREQUAL "/usr/include" AND NOT d STREQUAL "/include")
-      list(APPEND kept "${d}")
-    endif()
-  endforeach()
-  set_target_properties(${target} PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${kept}")
-endfunction()
-foreach(t OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util OpenColorIO::OpenColorIO)
-  specden_sanitise_includes(${t})
-endforeach()
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/specdenDebianFixes.cmake)
+specden_sanitise_dependency_includes()
 
 include(GNUInstallDirs)
 set(SPECDEN_MODELS_INSTALL_DIR ${CMAKE_INSTALL_DATADIR}/specden/models)
@@ -62,6 +41,24 @@ set(SPECDEN_SOURCE_MODELS_DIR ${CMAKE_CURRENT_SOURCE_DIR}/models)
 add_subdirectory(core)
 add_subdirectory(ocio)
 add_subdirectory(plugin)
+
+# find_package(specden) for downstream projects: the three static libraries (the
+# public one needs the other two at link time), the public header and the config.
+include(CMakePackageConfigHelpers)
+install(TARGETS specden specden_core specden_ocio EXPORT specdenTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY plugin/include/specden DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(SPECDEN_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/specden)
+install(EXPORT specdenTargets NAMESPACE specden:: DESTINATION ${SPECDEN_CMAKE_DIR})
+configure_package_config_file(cmake/specdenConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/specdenConfig.cmake INSTALL_DESTINATION ${SPECDEN_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/specdenConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/specdenConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/specdenConfigVersion.cmake
+              cmake/specdenDebianFixes.cmake
+        DESTINATION ${SPECDEN_CMAKE_DIR})
 
 if(SPECDEN_BUILD_TESTS)
   enable_testing()

@@ -4,9 +4,10 @@ add_library(specden STATIC aov.cpp denoise.cpp eval.cpp prepare.cpp train/datase
 add_library(specden::specden ALIAS specden)
 target_compile_features(specden PUBLIC cxx_std_17)
 target_include_directories(specden
-  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(specden PUBLIC OpenImageIO::OpenImageIO PRIVATE specden_core specden_ocio)
+set_target_properties(specden PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME specden)
 target_compile_definitions(specden PRIVATE
   SPECDEN_INSTALL_MODELS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/specden/models"
   SPECDEN_SOURCE_MODELS_DIR="${SPECDEN_SOURCE_MODELS_DIR}")

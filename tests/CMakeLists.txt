@@ -35,3 +35,5 @@ add_test(NAME "ocio: shipped config passes ociocheck"
          COMMAND ociocheck --iconfig ${PROJECT_SOURCE_DIR}/ocio/config/specden.ocio)
 set_tests_properties("ocio: shipped config passes ociocheck" PROPERTIES
   PASS_REGULAR_EXPRESSION "Validation[^\n]*\n[ ]*passed" FAIL_REGULAR_EXPRESSION "ERROR")
+add_test(NAME "install: a downstream project builds with find_package(specden) and denoises"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})

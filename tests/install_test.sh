@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Installs the build tree to a temporary prefix, builds examples/cpp against it with
+# find_package(specden), and runs it on a fixture.
+set -euo pipefail
+build=$1; source=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+cmake --install "$build" --prefix "$tmp/prefix" > /dev/null
+cmake -S "$source/examples/cpp" -B "$tmp/build" -DCMAKE_PREFIX_PATH="$tmp/prefix" -DCMAKE_BUILD_TYPE=Release > /dev/null
+cmake --build "$tmp/build" > /dev/null
+SPECDEN_MODELS="$tmp/prefix/share/specden/models" "$tmp/build/example_denoise" \
+    "$source/tests/data/glass64_spp0016.exr" "$tmp/out.exr"
+test -s "$tmp/out.exr"
