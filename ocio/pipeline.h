@@ -29,7 +29,7 @@ struct PipelineOptions {
     core::FilterOptions filter;
     std::string ocio_config;  ///< empty: $OCIO, else specden's shipped config
     std::string working_space = "lin_rec709";
-    std::string yuv_space = "yuv_bt709";
+    std::string yuv_space = "ycbcr_bt709_srgb";
 };
 
 struct PipelineReport {
@@ -51,6 +51,7 @@ public:
                                 const core::ImageView& mc_dst, int nthreads = 0);
 
     const YuvTransform& yuv() const { return m_yuv; }
+    const ColorConfig& config() const { return m_config; }
     const core::UNetFilter* srd() const { return m_srd.get(); }
     const core::UNetFilter* mc() const { return m_mc.get(); }
 

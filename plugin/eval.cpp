@@ -104,6 +104,9 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
 
     std::vector<float>& gt = r.color;
     const ocio::YuvTransform& yuv = pipeline.yuv();
+    // The L/C columns split display images with the plain BT.709 matrix, whatever
+    // space the merge uses, so that they mean the same in every run.
+    const ocio::YuvTransform split(pipeline.config(), "lin_rec709", "yuv_bt709");
     // "Exposed from the reference": one exposure for every row of this image.
     const float exposure = core::auto_exposure(ImageView::packed(gt.data(), w, h, 3));
     std::vector<float> merged = swap(yuv, srd, mc, w, h);
@@ -113,7 +116,7 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
     std::vector<float> gt_l_mc_color = swap(yuv, mc, gt, w, h);
     std::vector<float> srd_color_mc_l = swap(yuv, srd, mc, w, h);
     auto row = [&](const char* section, const char* name, std::vector<float>& img) {
-        return measure(section, name, img, gt, w, h, exposure, yuv);
+        return measure(section, name, img, gt, w, h, exposure, split);
     };
     return {row("", "noisy input", p.color),
             row("a", "SRd", srd),

@@ -9,6 +9,7 @@ add_executable(specden_tests
   dataset_test.cpp
   denoise_test.cpp
   metrics_test.cpp
+  model_regression_test.cpp
   network_test.cpp
   ocio_test.cpp
   tiling_test.cpp
@@ -22,7 +23,11 @@ target_include_directories(specden_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${P
 target_link_libraries(specden_tests PRIVATE specden specden_core specden_ocio doctest::doctest)
 target_compile_definitions(specden_tests PRIVATE
   SPECDEN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  SPECDEN_TEST_MODEL="${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors")
+  SPECDEN_TEST_MODEL="${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors"
+  # What the shipped models must at least achieve on the fixture: about half of
+  # what they measured when shipped (+7.0 dB merged PSNR, 5.6x lower SRd chroma MSE).
+  SPECDEN_MIN_PSNR_GAIN_DB=3.5
+  SPECDEN_MIN_CHROMA_FACTOR=2.5)
 doctest_discover_tests(specden_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 find_package(Python3 COMPONENTS Interpreter)
@@ -37,3 +42,5 @@ set_tests_properties("ocio: shipped config passes ociocheck" PROPERTIES
   PASS_REGULAR_EXPRESSION "Validation[^\n]*\n[ ]*passed" FAIL_REGULAR_EXPRESSION "ERROR")
 add_test(NAME "install: a downstream project builds with find_package(specden) and denoises"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+add_test(NAME "figures: the README's crops are what the shipped models make"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/figures_test.sh $<TARGET_FILE:specden_cli> ${PROJECT_SOURCE_DIR})

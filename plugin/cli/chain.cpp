@@ -173,7 +173,7 @@ const std::vector<Command>& commands()
           {"mcmodel", "path", "models/mc.safetensors", "secondary denoiser weights file"},
           {"ocio", "path", "$OCIO, else specden's", "OCIO config for the YUV merge"},
           {"colorspace", "name", "lin_rec709", "working colour space of the image"},
-          {"yuv", "name", "yuv_bt709", "YUV space of the merge (or yuv_bt2020)"},
+          {"yuv", "name", "ycbcr_bt709_srgb", "YUV space of the merge (or yuv_bt709, yuv_bt2020)"},
           {"precision", "auto|fp32|bf16", "auto", "compute precision"},
           {"exposure", "float", "0 (auto)", "exposure applied before the network"},
           {"maxmem", "MiB", "1024", "cap on the network's working memory"},

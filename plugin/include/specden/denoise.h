@@ -42,7 +42,7 @@ struct Options {
     std::string ocio_config;
     /// Working colour space of the images, and the YUV space of the merge.
     std::string working_space = "lin_rec709";
-    std::string yuv_space = "yuv_bt709";
+    std::string yuv_space = "ycbcr_bt709_srgb";
     /// "auto" (bf16 where the CPU has it), "fp32" or "bf16".
     std::string precision = "auto";
     /// Exposure applied before the network; 0 = automatic.
