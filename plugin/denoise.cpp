@@ -93,6 +93,8 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         OIIO::ImageBuf result = image_with_rgb(color, p, out);
         if (report) {
             std::string s = std::string("mode ") + ocio::name_of(mode);
+            for (const std::string& c : p.chosen)
+                s += "\n" + c;
             bool trained = true;
             for (const core::UNetFilter* f : {m_impl->pipeline->srd(), m_impl->pipeline->mc()})
                 if (f) {

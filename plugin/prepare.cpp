@@ -102,6 +102,10 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
             SPECDEN_ERROR(src_name, ": no ", name_of(kind), " channels (tried ", tried, "; found ",
                           channel_list(src.spec()), ")");
         out = packed_channels(src, idx, p.roi);
+        std::string taken;
+        for (int c : idx)
+            taken += (taken.empty() ? "" : ", ") + std::string(src.spec().channel_name(c));
+        p.chosen.push_back(std::string(name_of(kind)) + ": " + taken + " of " + src_name);
         return idx;
     };
     p.color_channels = find(AovKind::Color, OIIO::ImageBuf(), aux.color_channels, p.color);

@@ -22,6 +22,8 @@ struct Prepared {
     OIIO::ROI roi;
     std::vector<int> color_channels;
     std::vector<float> color, albedo, normal, depth, luma;
+    /// One line per input: which channels of which image were taken for it.
+    std::vector<std::string> chosen;
 
     core::InputImages images();
     core::ImageView luma_view();

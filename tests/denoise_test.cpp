@@ -70,6 +70,9 @@ TEST_CASE("denoise: keeps size, AOV channels and metadata; writes finite RGB")
     for (int c = 0; c < 3; ++c)
         CHECK(stats.nancount[c] + stats.infcount[c] == 0);
     CHECK(report.summary.find("srd") != std::string::npos);
+    // --info says which channels were taken for what.
+    CHECK(report.summary.find("albedo: Albedo.R, Albedo.G, Albedo.B of ") != std::string::npos);
+    CHECK(report.summary.find("depth: P.Z of ") != std::string::npos);
     CHECK(report.non_finite == 0);
 }
 
