@@ -126,10 +126,13 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     }
     net.input().set_images(in, scale);
     net.output().set_image(dst, scale.exposure);
-    for (const Tile& t : tiles.tiles) {
+    for (size_t i = 0; i < tiles.tiles.size(); ++i) {
+        const Tile& t = tiles.tiles[i];
         net.input().set_tile(t.src_x, t.src_y);
         net.output().set_tile(t.src_x, t.src_y, t.core);
         net.execute();
+        if (m_options.progress)
+            m_options.progress(int(i + 1), int(tiles.tiles.size()));
     }
     if (!staging.empty())
         for (int y = 0; y < height; ++y)

@@ -8,6 +8,7 @@
 #include "network.h"
 #include "tiling.h"
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -24,6 +25,8 @@ struct FilterOptions {
     /// Forces a square tile of this many pixels (rounded up to the alignment); 0 = auto.
     int tile_px = 0;
     bool debug_guards = false;  ///< NaN-filled arena with guard bytes (tests)
+    /// Called after each tile with (tiles done, tiles in all); long runs show it.
+    std::function<void(int, int)> progress;
 };
 
 struct FilterReport {

@@ -42,8 +42,14 @@ Pipeline::Pipeline(std::optional<core::Model> srd, std::optional<core::Model> mc
                    const PipelineOptions& options)
     : m_config(options.ocio_config), m_yuv(m_config, options.working_space, options.yuv_space)
 {
-    if (srd) m_srd = std::make_unique<core::UNetFilter>(std::move(*srd), options.filter);
-    if (mc) m_mc = std::make_unique<core::UNetFilter>(std::move(*mc), options.filter);
+    auto filter_options = [&](const char* name) {
+        core::FilterOptions f = options.filter;
+        if (options.progress)
+            f.progress = [report = options.progress, name](int done, int total) { report(name, done, total); };
+        return f;
+    };
+    if (srd) m_srd = std::make_unique<core::UNetFilter>(std::move(*srd), filter_options("srd"));
+    if (mc) m_mc = std::make_unique<core::UNetFilter>(std::move(*mc), filter_options("mc"));
 }
 
 core::UNetFilter& Pipeline::require(std::unique_ptr<core::UNetFilter>& f, const char* what,

@@ -27,6 +27,8 @@ bool needs_mc(Mode m);
 
 struct PipelineOptions {
     core::FilterOptions filter;
+    /// Called after each tile with the network's name ("srd", "mc"), done, total.
+    std::function<void(const char*, int, int)> progress;
     std::string ocio_config;  ///< empty: $OCIO, else specden's shipped config
     std::string working_space = "lin_rec709";
     std::string yuv_space = "ycbcr_bt709_srgb";

@@ -152,6 +152,7 @@ std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, bool srd, bool
     po.filter.exposure = opt.exposure;
     po.filter.max_memory_bytes = size_t(opt.max_memory_mb) << 20;
     po.filter.tile_px = opt.tile;
+    po.progress = opt.progress;
     po.ocio_config = opt.ocio_config;
     po.working_space = opt.working_space;
     po.yuv_space = opt.yuv_space;

@@ -161,9 +161,15 @@ TEST_CASE("tiling: tiled output equals untiled output, seams included")
     std::vector<float> untiled = run_filter(model, s, whole, &untiled_report);
     core::FilterOptions tiled_opt = whole;
     tiled_opt.tile_px = 64;
+    std::vector<std::pair<int, int>> progress;
+    tiled_opt.progress = [&](int done, int total) { progress.emplace_back(done, total); };
     std::vector<float> tiled = run_filter(model, s, tiled_opt, &tiled_report);
     REQUIRE(untiled_report.tile_count == 1);
     REQUIRE(tiled_report.tile_count > 4);
+    // Progress is reported once per tile, in order.
+    REQUIRE(progress.size() == size_t(tiled_report.tile_count));
+    CHECK(progress.front() == std::pair<int, int>{1, tiled_report.tile_count});
+    CHECK(progress.back() == std::pair<int, int>{tiled_report.tile_count, tiled_report.tile_count});
     CAPTURE(tiled_report.summary());
     CHECK(reference::max_abs_diff(tiled, untiled) <= 1e-5);
 

@@ -136,9 +136,19 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     if (m.count("exposure")) opt.exposure = to_float("--denoise", "exposure", m.at("exposure"));
     if (m.count("maxmem")) opt.max_memory_mb = to_int("--denoise", "maxmem", m.at("maxmem"));
     if (m.count("tile")) opt.tile = to_int("--denoise", "tile", m.at("tile"));
+    // Progress per tile on a terminal only; logs and pipes stay quiet.
+    bool progress_shown = false;
+    if (isatty(2))
+        opt.progress = [&](const char* net, int done, int total) {
+            std::fprintf(stderr, "\rspecden: %s tile %d/%d", net, done, total);
+            progress_shown = true;
+        };
     Report report;
     OIIO::ImageBuf out;
-    if (!denoise(out, color, s.aux, opt, {}, s.threads, &report))
+    const bool ok = denoise(out, color, s.aux, opt, {}, s.threads, &report);
+    if (progress_shown)
+        std::fprintf(stderr, "\n");
+    if (!ok)
         SPECDEN_ERROR("--denoise: ", out.geterror());
     if (s.info)
         std::printf("%s\n", report.summary.c_str());

@@ -11,6 +11,7 @@
 
 #include <OpenImageIO/imagebuf.h>
 
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -51,6 +52,8 @@ struct Options {
     int max_memory_mb = 1024;
     /// Force a square tile size in pixels; 0 = automatic.
     int tile = 0;
+    /// Called after each tile with the network ("srd", "mc"), tiles done and total.
+    std::function<void(const char*, int, int)> progress;
 };
 
 /// What a run did: precision, tiling, kernels, non-finite inputs. One paragraph.
