@@ -129,6 +129,20 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
             row("c", "SRd.color + MC.L", srd_color_mc_l)};
 }
 
+MetricRow measure_image(const std::string& name, const OIIO::ImageBuf& image, const OIIO::ImageBuf& ref,
+                        const ocio::ColorConfig& config)
+{
+    Prepared p = prepare_denoise(image, {}, core::Features{}, {});
+    Prepared r = prepare_denoise(ref, {}, core::Features{}, p.roi);
+    if (ref.roi().width() != p.roi.width() || ref.roi().height() != p.roi.height())
+        SPECDEN_ERROR(image_name(ref, "reference"), ": reference is ", ref.roi().width(), "x",
+                      ref.roi().height(), ", the image is ", p.roi.width(), "x", p.roi.height());
+    const int w = p.roi.width(), h = p.roi.height();
+    const float exposure = core::auto_exposure(ImageView::packed(r.color.data(), w, h, 3));
+    const ocio::YuvTransform split(config, "lin_rec709", "yuv_bt709");
+    return measure("", name, p.color, r.color, w, h, exposure, split);
+}
+
 std::vector<EvalCase> find_eval_cases(const std::string& dir, const std::string& scenes)
 {
     if (!fs::is_directory(dir))

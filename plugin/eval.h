@@ -31,6 +31,11 @@ struct EvalCase {
 std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& noisy,
                                 const OIIO::ImageBuf& ref, const Aux& aux = {}, int nthreads = 0);
 
+/// The metrics of one image's colour against a reference (same size), with the
+/// L/C split of `config`'s yuv_bt709: the row `--eval` prints in a chain.
+MetricRow measure_image(const std::string& name, const OIIO::ImageBuf& image, const OIIO::ImageBuf& ref,
+                        const ocio::ColorConfig& config);
+
 /// Scene folders below `dir` (any depth up to 3) holding ref.exr and sppNNNN.exr, in
 /// the dataset's layout. `scenes`: empty for all, or ids and ranges ("1012-1015,1020")
 /// matched against the number at the end of the folder name.

@@ -147,6 +147,12 @@ TEST_CASE("command: a chain denoises and writes; bad input fails and loses nothi
     CHECK(written.spec().nchannels == 13);
     CHECK(written.spec().format == OIIO::TypeDesc::HALF);  // the input's pixel type
 
+    // --eval after the chain: the reference against itself is exact.
+    const std::string ref = std::string(SPECDEN_TEST_DATA) + "/glass64_ref.exr";
+    CHECK(cli::run_chain({ref, "--eval", ref}) == 0);
+    CHECK(run_error({fixture, "--denoise" + m, "--eval", dir + "/nothing.exr"}).find("nothing.exr: no such file") !=
+          std::string::npos);
+
     CHECK(run_error({dir + "/none.exr", "--denoise" + m, "-o", out}).find("none.exr: no such file") !=
           std::string::npos);
     CHECK(run_error({fixture, "--denoise:colour=1", "-o", out}).find("unknown modifier \"colour\"") !=

@@ -2,6 +2,8 @@
 #include "chain.h"
 
 #include "core/error.h"
+#include "plugin/prepare.h"
+#include "plugin/eval.h"
 #include "specden/denoise.h"
 
 #include <OpenImageIO/imagebuf.h>
@@ -193,6 +195,17 @@ const std::vector<Command>& commands()
          {{"datatype", "type", "input's", "pixel type: half, float, ..."},
           {"compression", "name", "input's", "e.g. zip, piz, dwaa, none"}},
          write_image},
+        {"--eval", 1, "REF", "Print MSE, PSNR, SSIM, L/C MSE and relMSE of the top image against REF",
+         {{"format", "md|csv|json", "md", "table format"}, {"ocio", "path", "$OCIO, else specden's", "OCIO config"}},
+         [](State& s, const auto& a, const auto& m) {
+             if (s.stack.empty())
+                 SPECDEN_ERROR("--eval: needs an image, but none has been read");
+             OIIO::ImageBuf ref = read_image(s, a[0]);
+             ocio::ColorConfig config(m.count("ocio") ? m.at("ocio") : std::string());
+             MetricRow row = measure_image(image_name(s.stack.back(), "top image"), s.stack.back(), ref, config);
+             std::fputs(format_eval({{"against " + a[0], 1, {row}}}, m.count("format") ? m.at("format") : "md").c_str(),
+                        stdout);
+         }},
         {"--threads", 1, "N", "Threads (0 = all cores)", {},
          [](State& s, const auto& a, const auto&) { s.threads = to_int("--threads", "N", a[0]); }},
         {"--maxmem", 1, "MiB", "Default memory cap for --denoise", {},
