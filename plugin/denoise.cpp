@@ -90,7 +90,7 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         std::vector<float> out(size_t(w) * h * 3);
         ocio::PipelineReport r = m_impl->pipeline->run(
             mode, p.images(), core::ImageView::packed(out.data(), w, h, 3), p.luma_view(), nthreads);
-        OIIO::ImageBuf result = image_with_rgb(color, p, out);
+        OIIO::ImageBuf result = image_with_rgb(color, p, out, m_impl->opt.layer);
         if (report) {
             std::string s = std::string("mode ") + ocio::name_of(mode);
             for (const std::string& c : p.chosen)

@@ -121,7 +121,7 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
 }
 
 OIIO::ImageBuf image_with_rgb(const OIIO::ImageBuf& color, const Prepared& p,
-                              const std::vector<float>& rgb)
+                              const std::vector<float>& rgb, const std::string& layer)
 {
     // Float, whatever the input's pixel type: half would overflow a bright result.
     OIIO::ImageBuf result;
@@ -129,6 +129,23 @@ OIIO::ImageBuf image_with_rgb(const OIIO::ImageBuf& color, const Prepared& p,
     if (result.has_error())
         SPECDEN_ERROR(image_name(color, "colour image"), ": ", result.geterror());
     const int w = p.roi.width();
+    if (!layer.empty()) {
+        for (const char* c : {".R", ".G", ".B"})
+            if (result.spec().channelindex(layer + c) >= 0)
+                SPECDEN_ERROR(image_name(color, "colour image"), ": already has a channel \"", layer + c,
+                              "\"; choose another layer name");
+        OIIO::ImageSpec spec(p.roi.width(), p.roi.height(), 3, OIIO::TypeDesc::FLOAT);
+        spec.x = p.roi.xbegin;
+        spec.y = p.roi.ybegin;
+        spec.channelnames = {layer + ".R", layer + ".G", layer + ".B"};
+        OIIO::ImageBuf added(spec);
+        added.set_pixels(p.roi_rgb(), OIIO::TypeDesc::FLOAT, rgb.data());
+        OIIO::ImageBuf joined = OIIO::ImageBufAlgo::channel_append(result, added);
+        if (joined.has_error())
+            SPECDEN_ERROR(image_name(color, "colour image"), ": ", joined.geterror());
+        joined.specmod().extra_attribs = result.spec().extra_attribs;
+        return joined;
+    }
     for (int c = 0; c < 3; ++c) {
         OIIO::ROI ch = p.roi;
         ch.chbegin = p.color_channels[c];

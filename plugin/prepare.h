@@ -27,6 +27,14 @@ struct Prepared {
 
     core::InputImages images();
     core::ImageView luma_view();
+    /// The ROI restricted to 3 channels, for writing an RGB result.
+    OIIO::ROI roi_rgb() const
+    {
+        OIIO::ROI r = roi;
+        r.chbegin = 0;
+        r.chend = 3;
+        return r;
+    }
 };
 
 /// Checks and packs `color` and the AOVs `features` needs over `roi` (all of `color`
@@ -34,9 +42,10 @@ struct Prepared {
 Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core::Features& features,
                          OIIO::ROI roi, bool want_luma = false);
 
-/// RGB of `rgb` (packed, roi-sized) written over a copy of `color` cropped to `roi`.
+/// A float copy of `color` cropped to the ROI with `rgb` (packed, roi-sized) written
+/// over its R, G, B, or appended as "<layer>.R/G/B" when `layer` is given.
 OIIO::ImageBuf image_with_rgb(const OIIO::ImageBuf& color, const Prepared& p,
-                              const std::vector<float>& rgb);
+                              const std::vector<float>& rgb, const std::string& layer = {});
 
 /// The pipeline for `opt`, with the models that `srd` / `mc` ask for.
 std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, bool srd, bool mc);

@@ -195,3 +195,47 @@ TEST_CASE("denoise: a truncated EXR is an error naming the file, and nothing is 
     CHECK(err.find("cut.exr") != std::string::npos);
     CHECK_FALSE(fs::exists(dir + "/out.exr"));
 }
+
+TEST_CASE("denoise: the result can go to a named layer, keeping the input's RGB")
+{
+    OIIO::ImageBuf src(fixture);
+    Options opt = test_options();
+    opt.layer = "denoised";
+    OIIO::ImageBuf dst = denoise(src, {}, opt);
+    REQUIRE_MESSAGE(!dst.has_error(), dst.geterror());
+    CHECK(dst.spec().nchannels == src.spec().nchannels + 3);
+    CHECK(dst.spec().channelindex("denoised.G") >= 0);
+    CHECK(dst.spec().get_int_attribute("samplesPerPixel") == 16);
+    OIIO::ImageBufAlgo::CompareResults rgb = OIIO::ImageBufAlgo::compare(
+        OIIO::ImageBufAlgo::channels(dst, 3, {0, 1, 2}), OIIO::ImageBufAlgo::channels(src, 3, {0, 1, 2}), 0, 0);
+    CHECK(rgb.maxerror == 0.0);
+    opt.layer = "Albedo";  // would collide with Albedo.R/G/B
+    OIIO::ImageBuf clash;
+    CHECK_FALSE(denoise(clash, src, {}, opt));
+    CHECK(clash.geterror().find("already has a channel \"Albedo.R\"") != std::string::npos);
+}
+
+TEST_CASE("denoise: empty images and regions, too little memory and unreadable formats are clear errors")
+{
+    OIIO::ImageBuf src(fixture);
+    OIIO::ImageBuf none, dst1;
+    CHECK_FALSE(denoise(dst1, none, {}, test_options()));
+    CHECK(dst1.geterror().find("not initialised") != std::string::npos);
+
+    OIIO::ImageBuf dst2;
+    CHECK_FALSE(denoise(dst2, src, {}, test_options(), OIIO::ROI(100, 110, 100, 110)));
+    CHECK(dst2.geterror().find("region to denoise is empty") != std::string::npos);
+
+    Options tight = test_options();
+    tight.max_memory_mb = 1;
+    OIIO::ImageBuf dst3;
+    CHECK_FALSE(denoise(dst3, src, {}, tight));
+    CHECK(dst3.geterror().find("memory limit of 1 MiB is too small") != std::string::npos);
+
+    const std::string dir = scratch("formats");
+    std::ofstream(dir + "/notes.exr") << "this is not an image";
+    const std::string err = run_error({dir + "/notes.exr", "--denoise:model=" + model, "-o", dir + "/out.exr"});
+    CAPTURE(err);
+    CHECK(err.find("notes.exr") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir + "/out.exr"));
+}

@@ -134,6 +134,7 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     if (m.count("ocio")) opt.ocio_config = m.at("ocio");
     if (m.count("colorspace")) opt.working_space = m.at("colorspace");
     if (m.count("yuv")) opt.yuv_space = m.at("yuv");
+    if (m.count("layer")) opt.layer = m.at("layer");
     if (m.count("precision")) opt.precision = m.at("precision");
     if (m.count("exposure")) opt.exposure = to_float("--denoise", "exposure", m.at("exposure"));
     if (m.count("maxmem")) opt.max_memory_mb = to_int("--denoise", "maxmem", m.at("maxmem"));
@@ -189,7 +190,8 @@ const std::vector<Command>& commands()
           {"precision", "auto|fp32|bf16", "auto", "compute precision"},
           {"exposure", "float", "0 (auto)", "exposure applied before the network"},
           {"maxmem", "MiB", "1024", "cap on the network's working memory"},
-          {"tile", "px", "0 (auto)", "force a square tile size"}},
+          {"tile", "px", "0 (auto)", "force a square tile size"},
+          {"layer", "name", "none", "add the result as <name>.R/G/B instead of replacing RGB"}},
          denoise_command},
         {"-o", 1, "FILE", "Write the top image (temporary file, then rename)",
          {{"datatype", "type", "input's", "pixel type: half, float, ..."},

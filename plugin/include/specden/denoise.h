@@ -52,6 +52,9 @@ struct Options {
     int max_memory_mb = 1024;
     /// Force a square tile size in pixels; 0 = automatic.
     int tile = 0;
+    /// Empty: the result replaces R, G, B. Otherwise it is added as the channels
+    /// "<layer>.R", "<layer>.G", "<layer>.B" and the input's RGB is kept.
+    std::string layer;
     /// Called after each tile with the network ("srd", "mc"), tiles done and total.
     std::function<void(const char*, int, int)> progress;
 };
