@@ -42,8 +42,44 @@ void force_read(const OIIO::ImageBuf& buf, const std::string& name)
     // Buffers already in memory (read, or edited by the caller) are left alone.
     const bool in_memory =
         buf.storage() == OIIO::ImageBuf::LOCALBUFFER || buf.storage() == OIIO::ImageBuf::APPBUFFER;
-    if (!in_memory && !const_cast<OIIO::ImageBuf&>(buf).read(0, 0, true, OIIO::TypeDesc::FLOAT))
+    if (!in_memory && !const_cast<OIIO::ImageBuf&>(buf).read(buf.subimage(), buf.miplevel(), true,
+                                                              OIIO::TypeDesc::FLOAT))
         SPECDEN_ERROR(name, ": ", buf.geterror());
+}
+
+/// AOVs in the other parts of a multi-part EXR: a part may hold bare channels ("X")
+/// under a part name ("N"), matched as "<part>.<channel>", or the names renderers
+/// write ("Albedo.R"). Prefixed names are tried in every part first, so that a bare
+/// "Z" of a normal part is not taken for depth.
+std::vector<int> find_in_parts(const OIIO::ImageBuf& color, AovKind kind, const std::string& names,
+                               OIIO::ImageBuf& part, std::string& part_name)
+{
+    const std::string file(color.name());
+    if (file.empty())
+        return {};
+    for (bool prefixed : {true, false})
+        for (int s = 0; s < color.nsubimages(); ++s) {
+            if (s == color.subimage())
+                continue;
+            OIIO::ImageBuf candidate(file, s, 0);
+            if (!candidate.init_spec(file, s, 0))
+                continue;
+            OIIO::ImageSpec spec = candidate.spec();
+            if (prefixed) {
+                const std::string prefix = spec.get_string_attribute("oiio:subimagename");
+                if (prefix.empty())
+                    continue;
+                for (auto& n : spec.channelnames)
+                    n = prefix + "." + n;
+            }
+            std::vector<int> idx = find_aov_channels(spec, kind, names);
+            if (!idx.empty()) {
+                part = std::move(candidate);
+                part_name = file + " (part " + std::to_string(s) + ")";
+                return idx;
+            }
+        }
+    return {};
 }
 
 core::Model load_model(const std::string& path, const char* shipped)
@@ -98,14 +134,27 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
         }
         std::string tried;
         std::vector<int> idx = find_aov_channels(src.spec(), kind, names, &tried);
+        const OIIO::ImageBuf* from = &src;
+        std::string from_name = src_name;
+        OIIO::ImageBuf part;
+        if (idx.empty() && &src == &color && kind != AovKind::Color)
+            idx = find_in_parts(color, kind, names, part, from_name);
+        if (!idx.empty() && from_name != src_name) {
+            from = &part;
+            force_read(part, from_name);
+            const OIIO::ROI r = part.roi();
+            if (r.xbegin > p.roi.xbegin || r.ybegin > p.roi.ybegin || r.xend < p.roi.xend || r.yend < p.roi.yend)
+                SPECDEN_ERROR(from_name, ": data window does not cover the colour part's");
+        }
         if (idx.empty())
             SPECDEN_ERROR(src_name, ": no ", name_of(kind), " channels (tried ", tried, "; found ",
-                          channel_list(src.spec()), ")");
-        out = packed_channels(src, idx, p.roi);
+                          channel_list(src.spec()), color.nsubimages() > 1 ? ", and in its other parts" : "",
+                          ")");
+        out = packed_channels(*from, idx, p.roi);
         std::string taken;
         for (int c : idx)
-            taken += (taken.empty() ? "" : ", ") + std::string(src.spec().channel_name(c));
-        p.chosen.push_back(std::string(name_of(kind)) + ": " + taken + " of " + src_name);
+            taken += (taken.empty() ? "" : ", ") + std::string(from->spec().channel_name(c));
+        p.chosen.push_back(std::string(name_of(kind)) + ": " + taken + " of " + from_name);
         return idx;
     };
     p.color_channels = find(AovKind::Color, OIIO::ImageBuf(), aux.color_channels, p.color);

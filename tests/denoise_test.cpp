@@ -147,6 +147,10 @@ TEST_CASE("command: a chain denoises and writes; bad input fails and loses nothi
     CHECK(written.spec().nchannels == 13);
     CHECK(written.spec().format == OIIO::TypeDesc::HALF);  // the input's pixel type
 
+    // Channel names given explicitly override discovery, and a wrong one is named.
+    CHECK(cli::run_chain({fixture, "--denoise:albedoch=Albedo.R,Albedo.G,Albedo.B:depthch=P.Z" + m, "-o", out}) == 0);
+    CHECK(run_error({fixture, "--denoise:depthch=Depth.V" + m}).find("tried \"Depth.V\"") != std::string::npos);
+
     // --eval after the chain: the reference against itself is exact.
     const std::string ref = std::string(SPECDEN_TEST_DATA) + "/glass64_ref.exr";
     CHECK(cli::run_chain({ref, "--eval", ref}) == 0);
@@ -238,4 +242,30 @@ TEST_CASE("denoise: empty images and regions, too little memory and unreadable f
     CAPTURE(err);
     CHECK(err.find("notes.exr") != std::string::npos);
     CHECK_FALSE(fs::exists(dir + "/out.exr"));
+}
+
+TEST_CASE("denoise: AOVs are found in the other parts of a multi-part EXR")
+{
+    const std::string dir = scratch("multipart");
+    const std::string multi = dir + "/multi.exr";
+    // Colour in part 0; albedo, normal and depth in parts named like their AOV.
+    const std::string cmd = "oiiotool " + fixture + " --ch R,G,B --attrib oiio:subimagename beauty " + fixture +
+                            " --ch R=Albedo.R,G=Albedo.G,B=Albedo.B --attrib oiio:subimagename albedo --siappend " +
+                            fixture + " --ch X=Ns.X,Y=Ns.Y,Z=Ns.Z --attrib oiio:subimagename N --siappend " + fixture +
+                            " --ch Z=P.Z --attrib oiio:subimagename depth --siappend -o " + multi;
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    Options opt = test_options();
+    opt.mode = "srd";
+    opt.precision = "fp32";
+    Report report;
+    OIIO::ImageBuf from_parts = denoise(OIIO::ImageBuf(multi), {}, opt, {}, 0, &report);
+    REQUIRE_MESSAGE(!from_parts.has_error(), from_parts.geterror());
+    CAPTURE(report.summary);
+    CHECK(report.summary.find("albedo: R, G, B of " + multi + " (part 1)") != std::string::npos);
+    CHECK(report.summary.find("depth: Z of " + multi + " (part 3)") != std::string::npos);
+    // The same pixels as the single-part file give the same result.
+    OIIO::ImageBuf single = denoise(OIIO::ImageBuf(fixture), {}, opt);
+    OIIO::ImageBufAlgo::CompareResults d = OIIO::ImageBufAlgo::compare(
+        from_parts, OIIO::ImageBufAlgo::channels(single, 3, {0, 1, 2}), 0, 0);
+    CHECK(d.maxerror == 0.0);
 }

@@ -135,6 +135,10 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     if (m.count("colorspace")) opt.working_space = m.at("colorspace");
     if (m.count("yuv")) opt.yuv_space = m.at("yuv");
     if (m.count("layer")) opt.layer = m.at("layer");
+    if (m.count("colorch")) s.aux.color_channels = m.at("colorch");
+    if (m.count("albedoch")) s.aux.albedo_channels = m.at("albedoch");
+    if (m.count("normalch")) s.aux.normal_channels = m.at("normalch");
+    if (m.count("depthch")) s.aux.depth_channels = m.at("depthch");
     if (m.count("precision")) opt.precision = m.at("precision");
     if (m.count("exposure")) opt.exposure = to_float("--denoise", "exposure", m.at("exposure"));
     if (m.count("maxmem")) opt.max_memory_mb = to_int("--denoise", "maxmem", m.at("maxmem"));
@@ -191,7 +195,11 @@ const std::vector<Command>& commands()
           {"exposure", "float", "0 (auto)", "exposure applied before the network"},
           {"maxmem", "MiB", "1024", "cap on the network's working memory"},
           {"tile", "px", "0 (auto)", "force a square tile size"},
-          {"layer", "name", "none", "add the result as <name>.R/G/B instead of replacing RGB"}},
+          {"layer", "name", "none", "add the result as <name>.R/G/B instead of replacing RGB"},
+          {"colorch", "names", "discovered", "colour channels, e.g. R,G,B"},
+          {"albedoch", "names", "discovered", "albedo channels, e.g. Albedo.R,Albedo.G,Albedo.B"},
+          {"normalch", "names", "discovered", "normal channels, e.g. N.X,N.Y,N.Z"},
+          {"depthch", "name", "discovered", "depth channel, e.g. P.Z"}},
          denoise_command},
         {"-o", 1, "FILE", "Write the top image (temporary file, then rename)",
          {{"datatype", "type", "input's", "pixel type: half, float, ..."},
