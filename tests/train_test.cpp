@@ -322,3 +322,58 @@ TEST_CASE("trainer: exported weights run in the engine exactly as in the trainer
             diff = std::max(diff, double(std::fabs(out[p * 3 + c] - planar[c * 256 + p])));
     CHECK(diff < 1e-5);
 }
+
+TEST_CASE("train: bf16 mixed precision gives the fp32 gradients within bf16 rounding")
+{
+    core::Engine engine;
+    if (!engine.has_native_bf16()) {
+        MESSAGE("CPU has no native bf16 (ISA " << engine.isa_name() << "): bf16 training not tested");
+        return;
+    }
+    const core::Model model = core::Model::untrained(tiny_unet(3, core::Activation::LeakyReLU),
+                                                     core::Features::parse("color,albedo"), core::TransferKind::Linear, 3);
+    const std::vector<float> input = test::random_values(2 * 6 * 16 * 16, 4, -1.f, 1.f);
+    std::vector<std::vector<float>> grads[2];
+    std::vector<float> outputs[2];
+    for (int b = 0; b < 2; ++b) {
+        TrainNetwork net(engine, model, 2, 16, 16, b ? core::DataType::BF16 : core::DataType::F32);
+        net.set_input_planar(input);
+        net.forward();
+        outputs[b] = net.output();
+        net.backward(test::random_values(outputs[b].size(), 5, -1.f, 1.f));
+        for (const auto& p : net.params()) {
+            grads[b].push_back(p.grad_weights);
+            grads[b].push_back(p.grad_bias);
+        }
+    }
+    // bf16 rounds activations and gradients to 8 mantissa bits at every layer, and
+    // near-zero pre-activations can flip the leaky ReLU's mask, so the difference
+    // grows with depth: measured nMSE 7e-5 at the output layer, 1e-3 one layer down,
+    // up to 3.6e-2 at the input layers. A wrong op would give order 1 from its layer
+    // down. Bounds: 1e-3 for the last layer, 0.1 for all.
+    CHECK(reference::normalised_mse(outputs[1], outputs[0]) < 1e-3);
+    const size_t last = grads[0].size() - 2;  // dec_conv0's weights
+    CHECK(reference::normalised_mse(grads[1][last], grads[0][last]) < 1e-3);
+    for (size_t i = 0; i < grads[0].size(); ++i) {
+        CAPTURE(i);
+        CHECK(reference::normalised_mse(grads[1][i], grads[0][i]) < 0.1);
+    }
+}
+
+TEST_CASE("trainer: bf16 mixed precision learns the tiny task too")
+{
+    core::Engine engine;
+    if (!engine.has_native_bf16()) return;
+    SyntheticCrops source;
+    auto options = tiny_options(core::train::LossKind::L1);
+    options.precision = core::Precision::BF16;
+    core::train::Trainer trainer(tiny_model(), options, source);
+    CHECK(trainer.dtype() == core::DataType::BF16);
+    double last = 0;
+    for (int i = 0; i < 800; ++i) {
+        core::train::StepResult r = trainer.step();
+        if (i >= 790) last += r.loss / 10;
+    }
+    MESSAGE("bf16 L1 loss, last 10 steps: " << last);
+    CHECK(last < 0.0375);  // the fp32 bound: half the noisy input's own error
+}

@@ -43,10 +43,12 @@ ConvBackward::ConvBackward(const Conv& fwd, Engine& engine, bool need_diff_src)
                                             dst.md(), alpha);
             m_act_pd = dnnl::eltwise_backward::primitive_desc(bd, user_scratchpad(), eng, fpd);
         }
+        // bf16 training: bf16 weights for backward data, fp32 weight gradients.
+        const dt wdt = d.src.dtype == DataType::F32 ? dt::f32 : dt::bf16;
         if (need_diff_src) {
             dnnl::convolution_backward_data::desc bd(
                 dnnl::algorithm::convolution_direct, d.src.md(),
-                dnnl::memory::desc({oc, ic, 3, 3}, dt::f32, tag::any), dst.md(), {1, 1}, {1, 1},
+                dnnl::memory::desc({oc, ic, 3, 3}, wdt, tag::any), dst.md(), {1, 1}, {1, 1},
                 {1, 1});
             m_data_pd = dnnl::convolution_backward_data::primitive_desc(bd, user_scratchpad(), eng,
                                                                         fwd.pd());

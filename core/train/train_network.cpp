@@ -1,18 +1,20 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "train_network.h"
 
+#include "core/bf16.h"
 #include "core/error.h"
 
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
 
 namespace specden::core::train {
 
 struct TrainNetwork::TensorInfo {
     TensorDesc desc;
     std::vector<int> segments;
-    float* value = nullptr;
-    float* diff = nullptr;
+    void* value = nullptr;  // desc.dtype elements: f32, or bf16 for mixed precision
+    void* diff = nullptr;
     bool diff_written = false;   // within one backward pass
 };
 
@@ -27,7 +29,8 @@ struct TrainNetwork::Node {
     std::unique_ptr<UpsampleBackward> up_bwd;
 };
 
-TrainNetwork::TrainNetwork(Engine& engine, const Model& model, int batch, int height, int width)
+TrainNetwork::TrainNetwork(Engine& engine, const Model& model, int batch, int height, int width,
+                           DataType dtype)
     : m_engine(engine), m_model(model), m_batch(batch), m_height(height), m_width(width)
 {
     const int align = model.net().alignment_px();
@@ -35,7 +38,7 @@ TrainNetwork::TrainNetwork(Engine& engine, const Model& model, int batch, int he
         SPECDEN_ERROR("training crops must be a multiple of ", align, " px, got ", width, "x", height);
     const int block = engine.channel_block();
     TensorInfo in;
-    in.desc = {round_up(model.features().channels(), block), height, width, DataType::F32, block, batch};
+    in.desc = {round_up(model.features().channels(), block), height, width, dtype, block, batch};
     in.segments = {model.features().channels()};
     m_tensors.push_back(in);
     m_input_id = 0;
@@ -145,10 +148,10 @@ void TrainNetwork::allocate()
     size_t max_bytes = 0, scratch = 0;
     for (TensorInfo& t : m_tensors) {
         max_bytes = std::max(max_bytes, t.desc.byte_size());
-        for (float** p : {&t.value, &t.diff}) {
+        for (void** p : {&t.value, &t.diff}) {
             const size_t bytes = (t.desc.byte_size() + 63) / 64 * 64;
-            m_blocks.emplace_back(static_cast<float*>(std::aligned_alloc(64, bytes)), &std::free);
-            std::fill_n(m_blocks.back().get(), bytes / 4, 0.f);
+            m_blocks.emplace_back(static_cast<char*>(std::aligned_alloc(64, bytes)), &std::free);
+            std::memset(m_blocks.back().get(), 0, bytes);
             *p = m_blocks.back().get();
         }
     }
@@ -159,7 +162,7 @@ void TrainNetwork::allocate()
         if (n.up_bwd) scratch = std::max(scratch, n.up_bwd->scratch_byte_size());
     }
     m_scratch.assign(scratch / 4 + 16, 0.f);
-    m_accumulate.assign(max_bytes / 4 + 16, 0.f);
+    m_accumulate.assign(max_bytes + 64, 0);
     for (Node& n : m_nodes)
         if (n.fwd) {
             n.fwd->bind({value(n.src)}, value(n.dst), m_scratch.data());
@@ -172,50 +175,68 @@ Tensor TrainNetwork::diff(int id) const { return {m_tensors[id].desc, m_tensors[
 
 namespace {
 
+float load(const TensorDesc& t, const void* p, size_t i)
+{
+    return t.dtype == DataType::F32 ? static_cast<const float*>(p)[i]
+                                    : float_from_bf16(static_cast<const uint16_t*>(p)[i]);
+}
+
+void store(const TensorDesc& t, void* p, size_t i, float v)
+{
+    if (t.dtype == DataType::F32)
+        static_cast<float*>(p)[i] = v;
+    else
+        static_cast<uint16_t*>(p)[i] = bf16_from_float(v);
+}
+
 /// Copies image by image: per image, `a` then `b` (channels are blocked, so the
 /// channel blocks of one image are contiguous).
 void concat_copy(const Tensor& a, const Tensor& b, const Tensor& dst)
 {
-    const size_t na = a.desc.image_size(), nb = b.desc.image_size();
-    const float* pa = static_cast<const float*>(a.data);
-    const float* pb = static_cast<const float*>(b.data);
-    float* pd = static_cast<float*>(dst.data);
+    const size_t e = byte_size_of(dst.desc.dtype);
+    const size_t na = a.desc.image_size() * e, nb = b.desc.image_size() * e;
+    const char* pa = static_cast<const char*>(a.data);
+    const char* pb = static_cast<const char*>(b.data);
+    char* pd = static_cast<char*>(dst.data);
 #pragma omp parallel for schedule(static)
     for (int n = 0; n < dst.desc.batch; ++n) {
-        std::copy_n(pa + n * na, na, pd + n * (na + nb));
-        std::copy_n(pb + n * nb, nb, pd + n * (na + nb) + na);
+        std::memcpy(pd + n * (na + nb), pa + n * na, na);
+        std::memcpy(pd + n * (na + nb) + na, pb + n * nb, nb);
     }
 }
 
-/// Planar [batch][channels][h][w] <-> the blocked layout of `t` (padded channels
-/// stay 0 when packing).
-void pack_planar(const TensorDesc& t, int channels, const std::vector<float>& planar, float* blocked)
+/// Planar [batch][channels][h][w] floats <-> the blocked layout of `t` (padded
+/// channels stay 0 when packing).
+void pack_planar(const TensorDesc& t, int channels, const std::vector<float>& planar, void* blocked)
 {
     SPECDEN_CHECK(planar.size() == size_t(t.batch) * channels * t.height * t.width);
-    std::fill_n(blocked, t.image_size() * t.batch, 0.f);
+    std::memset(blocked, 0, t.byte_size());
     for (int n = 0; n < t.batch; ++n)
         for (int c = 0; c < channels; ++c)
             for (int y = 0; y < t.height; ++y)
                 for (int x = 0; x < t.width; ++x)
-                    blocked[t.offset(c, y, x, n)] = planar[((size_t(n) * channels + c) * t.height + y) * t.width + x];
+                    store(t, blocked, t.offset(c, y, x, n),
+                          planar[((size_t(n) * channels + c) * t.height + y) * t.width + x]);
 }
 
-std::vector<float> unpack_planar(const TensorDesc& t, int channels, const float* blocked)
+std::vector<float> unpack_planar(const TensorDesc& t, int channels, const void* blocked)
 {
     std::vector<float> planar(size_t(t.batch) * channels * t.height * t.width);
     for (int n = 0; n < t.batch; ++n)
         for (int c = 0; c < channels; ++c)
             for (int y = 0; y < t.height; ++y)
                 for (int x = 0; x < t.width; ++x)
-                    planar[((size_t(n) * channels + c) * t.height + y) * t.width + x] = blocked[t.offset(c, y, x, n)];
+                    planar[((size_t(n) * channels + c) * t.height + y) * t.width + x] =
+                        load(t, blocked, t.offset(c, y, x, n));
     return planar;
 }
 
-void add_into(float* dst, const float* src, size_t count)
+void add_into(const TensorDesc& t, void* dst, const void* src)
 {
+    const long count = long(t.image_size() * t.batch);
 #pragma omp parallel for schedule(static)
-    for (long i = 0; i < long(count); ++i)
-        dst[i] += src[i];
+    for (long i = 0; i < count; ++i)
+        store(t, dst, size_t(i), load(t, dst, size_t(i)) + load(t, src, size_t(i)));
 }
 
 }  // namespace
@@ -226,7 +247,7 @@ void TrainNetwork::set_input(int n, const InputImages& crop, const InputScale& s
     const TensorInfo& t = m_tensors[m_input_id];
     TensorDesc one = t.desc;
     one.batch = 1;
-    m_input->bind({}, {one, t.value + n * one.image_size()}, nullptr);
+    m_input->bind({}, {one, static_cast<char*>(t.value) + n * one.byte_size()}, nullptr);
     m_input->set_images(crop, scale);
     m_input->set_tile(0, 0);
     m_input->execute(m_engine);
@@ -280,7 +301,7 @@ void TrainNetwork::backward(const std::vector<float>& diff_output)
     auto commit = [&](int id) {
         TensorInfo& t = m_tensors[id];
         if (t.diff_written)
-            add_into(t.diff, m_accumulate.data(), t.desc.image_size() * m_batch);
+            add_into(t.desc, t.diff, m_accumulate.data());
         t.diff_written = true;
     };
     for (auto it = m_nodes.rbegin(); it != m_nodes.rend(); ++it) {
@@ -313,14 +334,16 @@ void TrainNetwork::backward(const std::vector<float>& diff_output)
         }
         case Node::Kind::Concat: {
             const TensorInfo& v = m_tensors[n.dst];
-            const size_t na = m_tensors[n.src].desc.image_size(), nb = m_tensors[n.src2].desc.image_size();
+            const size_t e = byte_size_of(v.desc.dtype);
+            const size_t na = m_tensors[n.src].desc.image_size() * e, nb = m_tensors[n.src2].desc.image_size() * e;
+            const char* vd = static_cast<const char*>(v.diff);
             for (int part = 0; part < 2; ++part) {
                 const int id = part == 0 ? n.src : n.src2;
                 const size_t len = part == 0 ? na : nb, offset = part == 0 ? 0 : na;
                 Tensor ds = target(id);
-                float* d = static_cast<float*>(ds.data);
+                char* d = static_cast<char*>(ds.data);
                 for (int b = 0; b < m_batch; ++b)
-                    std::copy_n(v.diff + b * (na + nb) + offset, len, d + b * len);
+                    std::memcpy(d + b * len, vd + b * (na + nb) + offset, len);
                 commit(id);
             }
             break;

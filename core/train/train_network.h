@@ -19,14 +19,16 @@ struct Param {
     std::vector<float> weights, bias, grad_weights, grad_bias;
 };
 
-/// fp32 activations for a batch of `batch` crops of `height` x `width` pixels (a
+/// Activations (and their gradients) in `dtype` — fp32, or bf16 for mixed precision
+/// with fp32 master weights and fp32 weight gradients — for a batch of `batch` crops of `height` x `width` pixels (a
 /// multiple of the network's alignment). Every tensor keeps its value and its
 /// gradient for the whole step. Unlike inference, a concatenation is a copy
 /// forward and a split backward: with the batch outermost, a batch of
 /// concatenated images is not two whole tensors back to back.
 class TrainNetwork {
 public:
-    TrainNetwork(Engine& engine, const Model& model, int batch, int height, int width);
+    TrainNetwork(Engine& engine, const Model& model, int batch, int height, int width,
+                 DataType dtype = DataType::F32);
     ~TrainNetwork();
 
     int batch() const { return m_batch; }
@@ -78,8 +80,9 @@ private:
     std::vector<Param> m_params;
     std::unique_ptr<InputProcess> m_input;
     int m_input_id = -1, m_output_id = -1;
-    std::vector<std::unique_ptr<float, void (*)(void*)>> m_blocks;
-    std::vector<float> m_scratch, m_accumulate;
+    std::vector<std::unique_ptr<char, void (*)(void*)>> m_blocks;
+    std::vector<float> m_scratch;
+    std::vector<char> m_accumulate;  // bytes of the largest tensor
 };
 
 }  // namespace specden::core::train

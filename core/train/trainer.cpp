@@ -16,10 +16,11 @@ struct Trainer::Prefetch {
 };
 
 Trainer::Trainer(Model initial, const TrainerOptions& options, const CropSource& source)
-    : m_initial(std::move(initial)), m_options(options), m_source(source),
-      m_prefetch(std::make_unique<Prefetch>())
+    : m_dtype(m_engine.resolve(options.precision)), m_initial(std::move(initial)), m_options(options),
+      m_source(source), m_prefetch(std::make_unique<Prefetch>())
 {
-    m_net = std::make_unique<TrainNetwork>(m_engine, m_initial, options.batch, options.crop, options.crop);
+    m_net = std::make_unique<TrainNetwork>(m_engine, m_initial, options.batch, options.crop, options.crop,
+                                           m_dtype);
     m_adam = std::make_unique<Adam>(options.adam, m_net->params());
 }
 

@@ -33,6 +33,9 @@ public:
 struct TrainerOptions {
     int batch = 8;
     int crop = 128;
+    /// Auto: bf16 activations and gradients (fp32 master weights, fp32 weight
+    /// gradients, fp32 accumulation) where the CPU has bf16; fp32 otherwise.
+    Precision precision = Precision::FP32;
     AdamOptions adam;
     LossOptions loss;
 };
@@ -52,6 +55,7 @@ public:
     StepResult step();
     int64_t next_step() const { return m_step; }
     double forward_flops_per_step() const { return m_net->forward_flops(); }
+    DataType dtype() const { return m_dtype; }
 
     /// The current weights as a model whose metadata is `initial`'s plus `extra`.
     Model model(const std::map<std::string, std::string>& extra = {}) const;
@@ -67,6 +71,7 @@ private:
     void fill_batch(int64_t step, std::vector<TrainCrop>& crops) const;
 
     Engine m_engine;
+    DataType m_dtype;
     Model m_initial;
     TrainerOptions m_options;
     const CropSource& m_source;

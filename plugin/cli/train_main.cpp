@@ -99,6 +99,7 @@ int run(int argc, const char** argv)
     ap.arg("--lr RATE").help("Peak learning rate").defaultval(1e-3f);
     ap.arg("--warmup N").help("Warm-up steps").defaultval(100);
     ap.arg("--seed N").help("Seed of initialisation and sampling").defaultval(1);
+    ap.arg("--precision P").help("auto (bf16 with fp32 master weights where the CPU has bf16), fp32 or bf16").defaultval("auto");
     ap.arg("--log-every N").dest("log_every").help("Progress line every N steps").defaultval(10);
     ap.arg("--val-every N").dest("val_every").help("Validate every N steps (0 = only at the end)").defaultval(0);
     ap.arg("--checkpoint FILE").help("Checkpoint file (default: OUT with .ckpt)").defaultval("");
@@ -138,6 +139,7 @@ int run(int argc, const char** argv)
     to.batch = ap["batch"].get<int>();
     to.crop = ap["crop"].get<int>();
     to.loss.kind = core::train::parse_loss(ap["loss"].get());
+    to.precision = core::parse_precision(ap["precision"].get());
     to.loss.luma_weight = ap["luma_weight"].get<float>();
     to.loss.chroma_weight = ap["chroma_weight"].get<float>();
     if (to.loss.kind == core::train::LossKind::LumaChroma)
@@ -165,6 +167,7 @@ int run(int argc, const char** argv)
                 core::train::name_of(to.loss.kind));
 
     core::train::Trainer trainer(initial, to, dataset);
+    std::printf("specden-train: %s compute, fp32 master weights\n", core::name_of(trainer.dtype()));
     if (!ap["resume"].get().empty()) {
         trainer.load_checkpoint(ap["resume"].get());
         std::printf("specden-train: resumed %s at step %lld\n", ap["resume"].get().c_str(),
@@ -215,11 +218,12 @@ int run(int argc, const char** argv)
 
     char provenance[1024];
     std::snprintf(provenance, sizeof provenance,
-                  "specden-train: dataset %s (%zu scenes, validation %s); loss %s; %lld steps, batch %d, crop %d, "
-                  "lr %.3g, warm-up %lld, seed %u; this run %.0f s at %.1f samples/s; final training loss %.5f; "
-                  "validation PSNR %.3f dB, SSIM %.4f over %d images",
+                  "specden-train: dataset %s (%zu scenes, validation %s); loss %s; %s; %lld steps, batch %d, "
+                  "crop %d, lr %.3g, warm-up %lld, seed %u; this run %.0f s at %.1f samples/s; final training "
+                  "loss %.5f; validation PSNR %.3f dB, SSIM %.4f over %d images",
                   fs::path(data).filename().string().c_str(), dataset.scene_count(),
                   dopt.val_scenes.empty() ? "none" : dopt.val_scenes.c_str(), core::train::name_of(to.loss.kind),
+                  core::name_of(trainer.dtype()),
                   (long long)steps, to.batch, to.crop, to.adam.learning_rate, (long long)to.adam.warmup_steps, seed,
                   wall, double(steps - first) * to.batch / wall, last_loss, v.psnr, v.ssim, v.images);
     core::Model trained = trainer.model({{"trained", "true"},
