@@ -65,6 +65,18 @@ TrainNetwork::TrainNetwork(Engine& engine, const Model& model, int batch, int he
 
 TrainNetwork::~TrainNetwork() = default;
 
+int TrainNetwork::push_node(Node n, std::unique_ptr<Op> fwd, std::vector<int> segments)
+{
+    TensorInfo t;
+    t.desc = fwd->dst_desc();
+    t.segments = std::move(segments);
+    n.fwd = std::move(fwd);
+    n.dst = int(m_tensors.size());
+    m_tensors.push_back(t);
+    m_nodes.push_back(std::move(n));
+    return m_nodes.back().dst;
+}
+
 int TrainNetwork::add_conv(const std::string& name, int src, int channels, Activation act, float slope)
 {
     auto it = std::find_if(m_params.begin(), m_params.end(), [&](const Param& p) { return p.name == name; });
@@ -85,14 +97,7 @@ int TrainNetwork::add_conv(const std::string& name, int src, int channels, Activ
     auto conv = std::make_unique<Conv>(d, m_engine);
     // The input's gradient is never needed: skip backward data for the first layer.
     n.conv_bwd = std::make_unique<ConvBackward>(*conv, m_engine, src != m_input_id);
-    TensorInfo t;
-    t.desc = conv->dst_desc();
-    t.segments = {channels};
-    n.fwd = std::move(conv);
-    n.dst = int(m_tensors.size());
-    m_tensors.push_back(t);
-    m_nodes.push_back(std::move(n));
-    return m_nodes.back().dst;
+    return push_node(std::move(n), std::move(conv), {channels});
 }
 
 int TrainNetwork::add_pool(const std::string& name, int src)
@@ -101,14 +106,7 @@ int TrainNetwork::add_pool(const std::string& name, int src)
     n.src = src;
     auto pool = std::make_unique<Pool>(PoolDesc{name, m_tensors[src].desc, true}, m_engine);
     n.pool_bwd = std::make_unique<PoolBackward>(*pool, m_tensors[src].desc, m_engine);
-    TensorInfo t;
-    t.desc = pool->dst_desc();
-    t.segments = m_tensors[src].segments;
-    n.fwd = std::move(pool);
-    n.dst = int(m_tensors.size());
-    m_tensors.push_back(t);
-    m_nodes.push_back(std::move(n));
-    return m_nodes.back().dst;
+    return push_node(std::move(n), std::move(pool), m_tensors[src].segments);
 }
 
 int TrainNetwork::add_upsample(const std::string& name, int src)
@@ -117,14 +115,7 @@ int TrainNetwork::add_upsample(const std::string& name, int src)
     n.src = src;
     auto up = std::make_unique<Upsample>(UpsampleDesc{name, m_tensors[src].desc}, m_engine);
     n.up_bwd = std::make_unique<UpsampleBackward>(*up, m_tensors[src].desc, m_engine);
-    TensorInfo t;
-    t.desc = up->dst_desc();
-    t.segments = m_tensors[src].segments;
-    n.fwd = std::move(up);
-    n.dst = int(m_tensors.size());
-    m_tensors.push_back(t);
-    m_nodes.push_back(std::move(n));
-    return m_nodes.back().dst;
+    return push_node(std::move(n), std::move(up), m_tensors[src].segments);
 }
 
 int TrainNetwork::add_concat(int a, int b)

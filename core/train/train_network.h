@@ -69,6 +69,8 @@ private:
     struct TensorInfo;
     struct Node;
     void allocate();
+    /// Adds `n` with its forward op and a new destination tensor; returns its id.
+    int push_node(Node n, std::unique_ptr<Op> fwd, std::vector<int> segments);
     Tensor value(int id) const;
     Tensor diff(int id) const;
 
