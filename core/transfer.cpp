@@ -2,13 +2,10 @@
 #include "transfer.h"
 
 #include "error.h"
+#include "vector_clones.h"
 
 #include <algorithm>
 #include <cmath>
-
-// Everything the vector loops call is inlined into each target clone; a call left
-// out of line would be compiled for the baseline ISA only.
-#define SPECDEN_INLINE __attribute__((always_inline)) inline
 
 namespace specden::core {
 
@@ -88,10 +85,6 @@ TransferFunction::TransferFunction(TransferKind kind)
 // differently in two tiles (vector and scalar powf differ in the last bit), and
 // tiled output would no longer equal untiled output exactly.
 constexpr int block_n = 16;
-
-// One clone per vector width, chosen at load time, so that a portable build still
-// runs AVX-512 loops where the CPU has them.
-#define SPECDEN_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 
 namespace {
 

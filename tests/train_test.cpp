@@ -196,6 +196,29 @@ TEST_CASE("losses: gradients match finite differences in double, MS-SSIM include
     CHECK(core::train::ms_ssim_loss<double>(x.data(), x.data(), 3, h, w, nullptr) == doctest::Approx(0.0).epsilon(1e-12));
 }
 
+TEST_CASE("losses: the vectorised float MS-SSIM equals the double reference")
+{
+    // 150 = two full 64-float blocks plus a tail, so every path of the filter loops runs.
+    const int planes = 3, h = 37, w = 150;
+    const size_t n = size_t(planes) * h * w;
+    const std::vector<float> xf = test::random_values(n, 31, 0.f, 1.f), noise = test::random_values(n, 32, 0.f, 1.f);
+    std::vector<float> yf(n), gf(n, 0.f);
+    for (size_t i = 0; i < n; ++i) yf[i] = 0.7f * xf[i] + 0.3f * noise[i];
+    const std::vector<double> xd(xf.begin(), xf.end()), yd(yf.begin(), yf.end());
+    std::vector<double> gd(n, 0.0);
+    const double lf = core::train::ms_ssim_loss<float>(xf.data(), yf.data(), planes, h, w, gf.data());
+    const double ld = core::train::ms_ssim_loss<double>(xd.data(), yd.data(), planes, h, w, gd.data());
+    CHECK(ld > 0.01);
+    CHECK(lf == doctest::Approx(ld).epsilon(1e-4));
+    double max_g = 0, max_err = 0;
+    for (size_t i = 0; i < n; ++i) {
+        max_g = std::max(max_g, std::fabs(gd[i]));
+        max_err = std::max(max_err, std::fabs(double(gf[i]) - gd[i]));
+    }
+    CHECK(max_g > 0);
+    CHECK(max_err < 1e-3 * max_g);
+}
+
 namespace {
 
 /// A synthetic denoising task: smooth colour fields plus fixed-seed noise, with

@@ -2,6 +2,7 @@
 #include "loss.h"
 
 #include "core/error.h"
+#include "core/vector_clones.h"
 
 #include <algorithm>
 #include <cmath>
@@ -45,55 +46,99 @@ std::vector<A> gaussian(double sigma)
     return out;
 }
 
-/// One vertical pass, row by row, so that the inner loop runs along x and vectorises.
+// The filter loops keep a block of outputs in 4 vector registers while the taps
+// run, instead of sending every tap through memory. GCC lowers the 64-byte vector
+// type to whatever the clone's ISA has (one AVX-512 register, two AVX2, four SSE).
 template <class A>
-void vertical_pass(const std::vector<A>& g, const A* in, A* out, int h, int w)
+struct Lanes {
+    typedef A vec __attribute__((vector_size(64)));
+    typedef A unaligned_vec __attribute__((vector_size(64), aligned(alignof(A)), may_alias));
+    static constexpr int n = int(64 / sizeof(A));
+    static constexpr int block = 4 * n;
+};
+
+/// out[i] = sum_k g[k] * rows[k][x0 + i] for one block of 4 vectors, with
+/// rows[k] = base + k * stride.
+template <class A>
+SPECDEN_INLINE void filter_block(const A* g, int taps, const A* base, size_t stride, A* out)
 {
-    const int r = int(g.size() / 2);
+    using V = typename Lanes<A>::unaligned_vec;
+    typename Lanes<A>::vec a0 = {}, a1 = {}, a2 = {}, a3 = {};
+    for (int k = 0; k < taps; ++k) {
+        const V* t = reinterpret_cast<const V*>(base + k * stride);
+        const A gk = g[k];
+        a0 += gk * t[0];
+        a1 += gk * t[1];
+        a2 += gk * t[2];
+        a3 += gk * t[3];
+    }
+    V* o = reinterpret_cast<V*>(out);
+    o[0] = a0;
+    o[1] = a1;
+    o[2] = a2;
+    o[3] = a3;
+}
+
+/// Vertical pass with zero padding: out(y) = sum_k g(k) in(y + k).
+template <class A>
+SPECDEN_INLINE void vertical_pass(const A* g, int r, const A* in, A* out, int h, int w)
+{
+    constexpr int block = Lanes<A>::block;
     for (int y = 0; y < h; ++y) {
-        A* o = out + size_t(y) * w;
         const int k0 = std::max(-r, -y), k1 = std::min(r, h - 1 - y);
-        const A* t0 = in + size_t(y + k0) * w;
-        for (int x = 0; x < w; ++x)
-            o[x] = g[k0 + r] * t0[x];
-        for (int k = k0 + 1; k <= k1; ++k) {
-            const A gk = g[k + r];
-            const A* t = in + size_t(y + k) * w;
-            for (int x = 0; x < w; ++x)
-                o[x] += gk * t[x];
+        A* o = out + size_t(y) * w;
+        int x0 = 0;
+        for (; x0 + block <= w; x0 += block)
+            filter_block(g + k0 + r, k1 - k0 + 1, in + size_t(y + k0) * w + x0, size_t(w), o + x0);
+        for (; x0 < w; ++x0) {
+            A acc = 0;
+            for (int k = k0; k <= k1; ++k) acc += g[k + r] * in[size_t(y + k) * w + x0];
+            o[x0] = acc;
         }
     }
 }
 
+/// Horizontal pass: each row is copied into the middle of a zero-bordered buffer
+/// (`row`, w + 2r + block long), so that every tap is an unaligned vector load and
+/// the zero padding costs no bounds checks.
 template <class A>
-void transpose(const A* in, A* out, int h, int w)
+SPECDEN_INLINE void horizontal_pass(const A* g, int r, const A* in, A* out, int h, int w, A* row)
 {
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            out[size_t(x) * h + y] = in[size_t(y) * w + x];
+    constexpr int block = Lanes<A>::block;
+    std::fill(row, row + w + 2 * r + block, A(0));
+    for (int y = 0; y < h; ++y) {
+        std::copy_n(in + size_t(y) * w, w, row + r);
+        A* o = out + size_t(y) * w;
+        int x0 = 0;
+        for (; x0 + block <= w; x0 += block)
+            filter_block(g, 2 * r + 1, row + x0, 1, o + x0);
+        if (x0 < w) {
+            alignas(64) A last[block];
+            filter_block(g, 2 * r + 1, row + x0, 1, last);
+            std::copy_n(last, w - x0, o + x0);
+        }
+    }
 }
 
 /// Separable Gaussian filter with zero padding. Symmetric kernel and zero padding
-/// make it its own adjoint, which the gradient relies on. Both passes run
-/// vertically (with transposes between), which vectorises where a horizontal pass
-/// with per-tap bounds does not.
+/// make it its own adjoint, which the gradient relies on.
 template <class A>
-void blur(const std::vector<A>& g, const std::vector<A>& in, std::vector<A>& out, std::vector<A>& tmp,
-          int h, int w)
+SPECDEN_INLINE void blur(const std::vector<A>& g, const std::vector<A>& in, std::vector<A>& out,
+                         std::vector<A>& tmp, int h, int w)
 {
+    const int r = int(g.size() / 2);
     const size_t n = size_t(h) * w;
-    if (tmp.size() < 2 * n) tmp.resize(2 * n);
+    const size_t row = size_t(w) + 2 * r + Lanes<A>::block;
+    if (tmp.size() < n + row) tmp.resize(n + row);
     if (out.size() < n) out.resize(n);
-    vertical_pass(g, in.data(), tmp.data(), h, w);
-    transpose(tmp.data(), tmp.data() + n, h, w);
-    vertical_pass(g, tmp.data() + n, tmp.data(), w, h);
-    transpose(tmp.data(), out.data(), w, h);
+    vertical_pass(g.data(), r, in.data(), tmp.data(), h, w);
+    horizontal_pass(g.data(), r, tmp.data(), out.data(), h, w, tmp.data() + n);
 }
 
 /// Sum over one plane of MS-SSIM(p); adds the gradient (times `scale`) to `gp` when
 /// given. Arithmetic is in T: float in training, double in the gradient tests.
 template <class T>
-double ms_ssim_plane(const T* xp, const T* yp, int height, int width, double per_pixel, T* gp, double scale)
+SPECDEN_INLINE double ms_ssim_plane(const T* xp, const T* yp, int height, int width, double per_pixel, T* gp, double scale)
 {
     using A = T;
     const size_t n = size_t(height) * width;
@@ -118,75 +163,109 @@ double ms_ssim_plane(const T* xp, const T* yp, int height, int width, double per
     }
     auto& [xs, ys, xx, yy, xy, tmp, m11, m22, m12, d1, d11, d12, b1, b11, b12, lum, lum_num, lum_den, gx, g, cs,
            mu_x, mu_y, cov, denom] = ws;
+    // The pointwise loops below go through raw pointers so that they vectorise:
+    // through vectors of vectors the compiler cannot rule out aliasing.
+    A *xs_p = xs.data(), *ys_p = ys.data(), *xx_p = xx.data(), *yy_p = yy.data(), *xy_p = xy.data();
+#pragma omp simd
     for (size_t i = 0; i < n; ++i) {
-        xs[i] = xp[i];
-        ys[i] = yp[i];
-        xx[i] = xs[i] * xs[i];
-        yy[i] = ys[i] * ys[i];
-        xy[i] = xs[i] * ys[i];
+        xs_p[i] = xp[i];
+        ys_p[i] = yp[i];
+        xx_p[i] = xs_p[i] * xs_p[i];
+        yy_p[i] = ys_p[i] * ys_p[i];
+        xy_p[i] = xs_p[i] * ys_p[i];
     }
+    const A *c[5], *mx[5], *my[5], *cv[5], *dn[5];
     for (int j = 0; j < 5; ++j) {
-        std::vector<A>&m1 = mu_x[j], &m2 = mu_y[j];
-        blur(g[j], xs, m1, tmp, height, width);
-        blur(g[j], ys, m2, tmp, height, width);
+        blur(g[j], xs, mu_x[j], tmp, height, width);
+        blur(g[j], ys, mu_y[j], tmp, height, width);
         blur(g[j], xx, m11, tmp, height, width);
         blur(g[j], yy, m22, tmp, height, width);
         blur(g[j], xy, m12, tmp, height, width);
+        const A *m1 = mu_x[j].data(), *m2 = mu_y[j].data(), *s11 = m11.data(), *s22 = m22.data(),
+                *s12 = m12.data();
+        A *cov_j = cov[j].data(), *denom_j = denom[j].data(), *cs_j = cs[j].data();
+#pragma omp simd
         for (size_t i = 0; i < n; ++i) {
-            const A sx = m11[i] - m1[i] * m1[i], sy = m22[i] - m2[i] * m2[i];
-            const A sxy = m12[i] - m1[i] * m2[i];
-            cov[j][i] = 2 * sxy + A(c2);
-            denom[j][i] = sx + sy + A(c2);
-            cs[j][i] = cov[j][i] / denom[j][i];
-            if (j == 4) {
-                lum_num[i] = 2 * m1[i] * m2[i] + A(c1);
-                lum_den[i] = m1[i] * m1[i] + m2[i] * m2[i] + A(c1);
-                lum[i] = lum_num[i] / lum_den[i];
-            }
+            const A sx = s11[i] - m1[i] * m1[i], sy = s22[i] - m2[i] * m2[i];
+            const A sxy = s12[i] - m1[i] * m2[i];
+            cov_j[i] = 2 * sxy + A(c2);
+            denom_j[i] = sx + sy + A(c2);
+            cs_j[i] = cov_j[i] / denom_j[i];
         }
+        c[j] = cs_j;
+        mx[j] = m1;
+        my[j] = m2;
+        cv[j] = cov_j;
+        dn[j] = denom_j;
     }
+    A *lum_p = lum.data(), *lum_num_p = lum_num.data(), *lum_den_p = lum_den.data();
     double total = 0;
+#pragma omp simd reduction(+ : total)
     for (size_t i = 0; i < n; ++i) {
-        double v = lum[i];
-        for (int j = 0; j < 5; ++j) v *= cs[j][i];
-        total += v;
+        lum_num_p[i] = 2 * mx[4][i] * my[4][i] + A(c1);
+        lum_den_p[i] = mx[4][i] * mx[4][i] + my[4][i] * my[4][i] + A(c1);
+        lum_p[i] = lum_num_p[i] / lum_den_p[i];
+        total += double(lum_p[i] * c[0][i] * c[1][i] * c[2][i] * c[3][i] * c[4][i]);
     }
     if (!gp)
         return total;
     // d(loss)/d(MS(p)) = -per_pixel. For each scale, the derivatives of MS with
     // respect to the filtered moments m1 = G*x, m11 = G*x^2, m12 = G*xy give
     // dL/dx = G*D1 + 2x (G*D11) + y (G*D12), G being its own adjoint.
+    A *gx_p = gx.data(), *d1_p = d1.data(), *d11_p = d11.data(), *d12_p = d12.data();
     std::fill(gx.begin(), gx.end(), A(0));
     for (int j = 0; j < 5; ++j) {
+        const A* other[4];  // the contrast-structure maps of the other scales
+        for (int k = 0, m = 0; k < 5; ++k)
+            if (k != j) other[m++] = c[k];
+        const A *o0 = other[0], *o1 = other[1], *o2 = other[2], *o3 = other[3];
+        const A *mx_j = mx[j], *my_j = my[j], *cv_j = cv[j], *dn_j = dn[j];
+#pragma omp simd
         for (size_t i = 0; i < n; ++i) {
-            A others = lum[i];  // product of every factor but cs_j
-            for (int k = 0; k < 5; ++k)
-                if (k != j) others *= cs[k][i];
-            const A dcs = A(-per_pixel) * others;                        // dL/dcs_j
-            const A dcs_dsxy = 2 / denom[j][i];                          // dcs/d sigma_xy
-            const A dcs_dsx = -cov[j][i] / (denom[j][i] * denom[j][i]);  // dcs/d sigma_x^2
+            const A others = lum_p[i] * o0[i] * o1[i] * o2[i] * o3[i];  // every factor but cs_j
+            const A dcs = A(-per_pixel) * others;               // dL/dcs_j
+            const A dcs_dsxy = 2 / dn_j[i];                    // dcs/d sigma_xy
+            const A dcs_dsx = -cv_j[i] / (dn_j[i] * dn_j[i]);  // dcs/d sigma_x^2
             // sigma_x^2 = m11 - m1^2, sigma_xy = m12 - m1 m2
-            d1[i] = dcs * (dcs_dsxy * -mu_y[j][i] + dcs_dsx * -2 * mu_x[j][i]);
-            d11[i] = dcs * dcs_dsx;
-            d12[i] = dcs * dcs_dsxy;
-            if (j == 4) {
-                A prod = 1;
-                for (int k = 0; k < 5; ++k) prod *= cs[k][i];
-                const A dl = A(-per_pixel) * prod;
-                const A dl_dm1 =
-                    (2 * mu_y[j][i] * lum_den[i] - lum_num[i] * 2 * mu_x[j][i]) / (lum_den[i] * lum_den[i]);
-                d1[i] += dl * dl_dm1;
+            d1_p[i] = dcs * (dcs_dsxy * -my_j[i] + dcs_dsx * -2 * mx_j[i]);
+            d11_p[i] = dcs * dcs_dsx;
+            d12_p[i] = dcs * dcs_dsxy;
+        }
+        if (j == 4) {
+#pragma omp simd
+            for (size_t i = 0; i < n; ++i) {
+                const A dl = A(-per_pixel) * c[0][i] * c[1][i] * c[2][i] * c[3][i] * c[4][i];
+                const A dl_dm1 = (2 * my[4][i] * lum_den_p[i] - lum_num_p[i] * 2 * mx[4][i]) /
+                                 (lum_den_p[i] * lum_den_p[i]);
+                d1_p[i] += dl * dl_dm1;
             }
         }
         blur(g[j], d1, b1, tmp, height, width);
         blur(g[j], d11, b11, tmp, height, width);
         blur(g[j], d12, b12, tmp, height, width);
+        const A *b1_p = b1.data(), *b11_p = b11.data(), *b12_p = b12.data();
+#pragma omp simd
         for (size_t i = 0; i < n; ++i)
-            gx[i] += b1[i] + 2 * xs[i] * b11[i] + ys[i] * b12[i];
+            gx_p[i] += b1_p[i] + 2 * xs_p[i] * b11_p[i] + ys_p[i] * b12_p[i];
     }
+#pragma omp simd
     for (size_t i = 0; i < n; ++i)
-        gp[i] += T(double(gx[i]) * scale);
+        gp[i] += T(double(gx_p[i]) * scale);
     return total;
+}
+
+// The float version, which training runs, in one clone per vector width; the
+// double version serves the gradient tests.
+SPECDEN_VECTOR_CLONES double ms_ssim_plane_vectorised(const float* xp, const float* yp, int height, int width,
+                                                      double per_pixel, float* gp, double scale)
+{
+    return ms_ssim_plane<float>(xp, yp, height, width, per_pixel, gp, scale);
+}
+
+double ms_ssim_plane_vectorised(const double* xp, const double* yp, int height, int width, double per_pixel,
+                                double* gp, double scale)
+{
+    return ms_ssim_plane<double>(xp, yp, height, width, per_pixel, gp, scale);
 }
 
 }  // namespace
@@ -200,7 +279,7 @@ double ms_ssim_loss(const T* x, const T* y, int planes, int height, int width, T
     // Planes are independent: one per thread.
 #pragma omp parallel for reduction(+ : total) schedule(dynamic)
     for (int p = 0; p < planes; ++p)
-        total += ms_ssim_plane<T>(x + p * n, y + p * n, height, width, per_pixel, grad ? grad + p * n : nullptr,
+        total += ms_ssim_plane_vectorised(x + p * n, y + p * n, height, width, per_pixel, grad ? grad + p * n : nullptr,
                                   scale);
     return 1.0 - total * per_pixel;
 }
