@@ -171,8 +171,9 @@ TEST_CASE("losses: gradients match finite differences in double, MS-SSIM include
         std::vector<float> a = test::random_values(n, 21, 0.f, 1.f), b = test::random_values(n, 22, 0.f, 1.f);
         for (size_t i = 0; i < n; ++i) { x[i] = a[i]; y[i] = 0.5 * b[i] + 0.5 * a[i]; }
     }
-    for (LossKind kind : {LossKind::Mix, LossKind::L1, LossKind::L2, LossKind::LumaChroma}) {
-        CAPTURE(core::train::name_of(kind));
+    for (LossKind kind : {LossKind::Mix, LossKind::L1, LossKind::L2, LossKind::LumaChroma, LossKind::MixLumaChroma}) {
+        const std::string loss_name = core::train::name_of(kind);
+        CAPTURE(loss_name);
         core::train::LossOptions o;
         o.kind = kind;
         o.luma_weight = 2.0;

@@ -16,16 +16,17 @@ const char* name_of(LossKind k)
     case LossKind::L1: return "l1";
     case LossKind::L2: return "l2";
     case LossKind::LumaChroma: return "luma-chroma";
+    case LossKind::MixLumaChroma: return "mix-luma-chroma";
     }
     return "?";
 }
 
 LossKind parse_loss(const std::string& text)
 {
-    for (LossKind k : {LossKind::Mix, LossKind::L1, LossKind::L2, LossKind::LumaChroma})
+    for (LossKind k : {LossKind::Mix, LossKind::L1, LossKind::L2, LossKind::LumaChroma, LossKind::MixLumaChroma})
         if (text == name_of(k))
             return k;
-    SPECDEN_ERROR("unknown loss \"", text, "\" (expected mix, l1, l2 or luma-chroma)");
+    SPECDEN_ERROR("unknown loss \"", text, "\" (expected mix, l1, l2, luma-chroma or mix-luma-chroma)");
 }
 
 namespace {
@@ -284,6 +285,39 @@ double ms_ssim_loss(const T* x, const T* y, int planes, int height, int width, T
     return 1.0 - total * per_pixel;
 }
 
+namespace {
+
+/// L1 on Y and on U, V after the YUV matrix; adds the gradient times `scale`.
+template <class T>
+double luma_chroma_l1(const LossOptions& o, const T* x, const T* y, int batch, int height, int width, T* grad,
+                      double scale)
+{
+    const size_t plane = size_t(height) * width;
+    const auto& m = o.yuv_from_rgb;
+    double luma = 0, chroma = 0;
+    const double weights[3] = {scale * o.luma_weight / double(batch * plane),
+                               scale * 0.5 * o.chroma_weight / double(batch * plane),
+                               scale * 0.5 * o.chroma_weight / double(batch * plane)};
+    for (int b = 0; b < batch; ++b)
+        for (size_t i = 0; i < plane; ++i) {
+            double d[3];
+            for (int c = 0; c < 3; ++c)
+                d[c] = double(x[(b * 3 + c) * plane + i]) - double(y[(b * 3 + c) * plane + i]);
+            for (int r = 0; r < 3; ++r) {
+                const double dy = m[r * 3] * d[0] + m[r * 3 + 1] * d[1] + m[r * 3 + 2] * d[2];
+                (r == 0 ? luma : chroma) += std::fabs(dy) * (r == 0 ? 1 : 0.5);
+                if (grad) {
+                    const double s = weights[r] * ((dy > 0) - (dy < 0));
+                    for (int c = 0; c < 3; ++c)
+                        grad[(b * 3 + c) * plane + i] += T(s * m[r * 3 + c]);
+                }
+            }
+        }
+    return scale * (o.luma_weight * luma + o.chroma_weight * chroma) / double(batch * plane);
+}
+
+}  // namespace
+
 template <class T>
 double loss_and_gradient(const LossOptions& o, const T* x, const T* y, int batch, int height, int width,
                          T* grad)
@@ -309,29 +343,44 @@ double loss_and_gradient(const LossOptions& o, const T* x, const T* y, int batch
             loss += o.alpha * ms_ssim_loss(x, y, batch * 3, height, width, grad, o.alpha);
         return loss;
     }
-    case LossKind::LumaChroma: {
+    case LossKind::LumaChroma:
+        return luma_chroma_l1(o, x, y, batch, height, width, grad, 1.0);
+    case LossKind::MixLumaChroma: {
+        double loss = luma_chroma_l1(o, x, y, batch, height, width, grad, 1 - o.alpha);
+        // Planes [channel][batch], so that each channel's planes are contiguous.
         const size_t plane = size_t(height) * width;
         const auto& m = o.yuv_from_rgb;
-        double luma = 0, chroma = 0;
-        const double weights[3] = {o.luma_weight / double(batch * plane),
-                                   0.5 * o.chroma_weight / double(batch * plane),
-                                   0.5 * o.chroma_weight / double(batch * plane)};
+        std::vector<T> xs(count), ys(count), gs(count, T(0));
         for (int b = 0; b < batch; ++b)
-            for (size_t i = 0; i < plane; ++i) {
-                double d[3];
-                for (int c = 0; c < 3; ++c)
-                    d[c] = double(x[(b * 3 + c) * plane + i]) - double(y[(b * 3 + c) * plane + i]);
-                for (int r = 0; r < 3; ++r) {
-                    const double dy = m[r * 3] * d[0] + m[r * 3 + 1] * d[1] + m[r * 3 + 2] * d[2];
-                    (r == 0 ? luma : chroma) += std::fabs(dy) * (r == 0 ? 1 : 0.5);
-                    if (grad) {
-                        const double s = weights[r] * ((dy > 0) - (dy < 0));
-                        for (int c = 0; c < 3; ++c)
-                            grad[(b * 3 + c) * plane + i] += T(s * m[r * 3 + c]);
-                    }
+            for (int r = 0; r < 3; ++r) {
+                const double offset = r == 0 ? 0.0 : 0.5;
+                T* xo = xs.data() + (size_t(r) * batch + b) * plane;
+                T* yo = ys.data() + (size_t(r) * batch + b) * plane;
+                const T *x0 = x + size_t(b) * 3 * plane, *y0 = y + size_t(b) * 3 * plane;
+                for (size_t i = 0; i < plane; ++i) {
+                    xo[i] = T(m[r * 3] * x0[i] + m[r * 3 + 1] * x0[plane + i] + m[r * 3 + 2] * x0[2 * plane + i] + offset);
+                    yo[i] = T(m[r * 3] * y0[i] + m[r * 3 + 1] * y0[plane + i] + m[r * 3 + 2] * y0[2 * plane + i] + offset);
                 }
             }
-        return (o.luma_weight * luma + o.chroma_weight * chroma) / double(batch * plane);
+        for (int r = 0; r < 3; ++r) {
+            // ms_ssim_loss averages over its planes; the weights make Y count
+            // luma_weight and U, V half of chroma_weight each, as in luma-chroma.
+            const double w = o.alpha * (r == 0 ? o.luma_weight : 0.5 * o.chroma_weight);
+            const size_t at = size_t(r) * batch * plane;
+            loss += w * ms_ssim_loss(xs.data() + at, ys.data() + at, batch, height, width,
+                                     grad ? gs.data() + at : nullptr, w);
+        }
+        if (grad)  // back through the matrix: dL/dRGB = M^T dL/dYUV
+            for (int b = 0; b < batch; ++b)
+                for (int c = 0; c < 3; ++c) {
+                    T* g = grad + (size_t(b) * 3 + c) * plane;
+                    for (int r = 0; r < 3; ++r) {
+                        const T* gr = gs.data() + (size_t(r) * batch + b) * plane;
+                        const T k = T(m[r * 3 + c]);
+                        for (size_t i = 0; i < plane; ++i) g[i] += k * gr[i];
+                    }
+                }
+        return loss;
     }
     }
     return 0;

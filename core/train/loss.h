@@ -12,7 +12,10 @@ namespace specden::core::train {
 /// mix: Zhao et al. 2017, alpha * (1 - MS-SSIM) + (1 - alpha) * L1, alpha = 0.84.
 /// l1, l2: mean absolute / squared error. luma-chroma: L1 on Y and on U, V after a
 /// 3x3 matrix (the caller passes the YUV matrix it took from OCIO), weighted apart.
-enum class LossKind { Mix, L1, L2, LumaChroma };
+/// mix-luma-chroma: Zhao's mix on the Y, U and V planes (U, V offset by 0.5 into
+/// MS-SSIM's unit range), weighted apart like luma-chroma: for a single network
+/// that must get luminance detail and chrominance right at once.
+enum class LossKind { Mix, L1, L2, LumaChroma, MixLumaChroma };
 
 const char* name_of(LossKind k);
 /// Throws specden::Error naming the value.

@@ -90,9 +90,9 @@ int run(int argc, const char** argv)
     ap.arg("--net NAME").help("srd, balanced, or a JSON file with a network description").defaultval("srd");
     ap.arg("--features LIST").help("Input features").defaultval("color,albedo,normal,depth");
     ap.arg("--transfer NAME").help("pu, log or linear").defaultval("pu");
-    ap.arg("--loss NAME").help("mix (0.84 MS-SSIM + 0.16 L1), l1, l2 or luma-chroma").defaultval("mix");
-    ap.arg("--luma-weight W").dest("luma_weight").help("luma-chroma: weight of Y").defaultval(1.0f);
-    ap.arg("--chroma-weight W").dest("chroma_weight").help("luma-chroma: weight of U, V").defaultval(1.0f);
+    ap.arg("--loss NAME").help("mix (0.84 MS-SSIM + 0.16 L1), l1, l2, luma-chroma or mix-luma-chroma (mix on Y, U, V)").defaultval("mix");
+    ap.arg("--luma-weight W").dest("luma_weight").help("luma-chroma, mix-luma-chroma: weight of Y").defaultval(1.0f);
+    ap.arg("--chroma-weight W").dest("chroma_weight").help("luma-chroma, mix-luma-chroma: weight of U, V").defaultval(1.0f);
     ap.arg("--steps N").help("Optimiser steps").defaultval(1000);
     ap.arg("--batch N").help("Crops per step").defaultval(8);
     ap.arg("--crop PX").help("Crop size (multiple of the network's alignment)").defaultval(128);
@@ -142,7 +142,7 @@ int run(int argc, const char** argv)
     to.precision = core::parse_precision(ap["precision"].get());
     to.loss.luma_weight = ap["luma_weight"].get<float>();
     to.loss.chroma_weight = ap["chroma_weight"].get<float>();
-    if (to.loss.kind == core::train::LossKind::LumaChroma)
+    if (to.loss.kind == core::train::LossKind::LumaChroma || to.loss.kind == core::train::LossKind::MixLumaChroma)
         to.loss.yuv_from_rgb = yuv_matrix(ap["ocio"].get(), "lin_rec709", "yuv_bt709");
     const int64_t steps = ap["steps"].get<int>();
     to.adam.learning_rate = ap["lr"].get<float>();
