@@ -15,31 +15,33 @@ const char* name_of(Mode m)
     case Mode::Merged: return "merged";
     case Mode::KeepLuma: return "keep-luma";
     case Mode::ExternalLuma: return "external-luma";
+    case Mode::Single: return "single";
     }
     return "?";
 }
 
 Mode parse_mode(const std::string& text)
 {
-    for (Mode m : {Mode::SRd, Mode::MC, Mode::Merged, Mode::KeepLuma, Mode::ExternalLuma})
+    for (Mode m : {Mode::SRd, Mode::MC, Mode::Merged, Mode::KeepLuma, Mode::ExternalLuma, Mode::Single})
         if (text == name_of(m))
             return m;
-    SPECDEN_ERROR("unknown mode \"", text, "\" (expected srd, mc, merged, keep-luma or external-luma)");
+    SPECDEN_ERROR("unknown mode \"", text, "\" (expected srd, mc, merged, keep-luma, external-luma or single)");
 }
 
-bool needs_srd(Mode m) { return m != Mode::MC; }
+bool needs_srd(Mode m) { return m != Mode::MC && m != Mode::Single; }
 bool needs_mc(Mode m) { return m == Mode::MC || m == Mode::Merged; }
+bool needs_single(Mode m) { return m == Mode::Single; }
 
 std::string PipelineReport::summary() const
 {
     std::string s;
     if (srd) s += "srd: " + srd->summary();
     if (mc) s += (s.empty() ? "" : "\n") + std::string("mc: ") + mc->summary();
+    if (single) s += (s.empty() ? "" : "\n") + std::string("single: ") + single->summary();
     return s;
 }
 
-Pipeline::Pipeline(std::optional<core::Model> srd, std::optional<core::Model> mc,
-                   const PipelineOptions& options)
+Pipeline::Pipeline(PipelineModels models, const PipelineOptions& options)
     : m_config(options.ocio_config), m_yuv(m_config, options.working_space, options.yuv_space)
 {
     auto filter_options = [&](const char* name) {
@@ -48,8 +50,10 @@ Pipeline::Pipeline(std::optional<core::Model> srd, std::optional<core::Model> mc
             f.progress = [report = options.progress, name](int done, int total) { report(name, done, total); };
         return f;
     };
-    if (srd) m_srd = std::make_unique<core::UNetFilter>(std::move(*srd), filter_options("srd"));
-    if (mc) m_mc = std::make_unique<core::UNetFilter>(std::move(*mc), filter_options("mc"));
+    if (models.srd) m_srd = std::make_unique<core::UNetFilter>(std::move(*models.srd), filter_options("srd"));
+    if (models.mc) m_mc = std::make_unique<core::UNetFilter>(std::move(*models.mc), filter_options("mc"));
+    if (models.single)
+        m_single = std::make_unique<core::UNetFilter>(std::move(*models.single), filter_options("single"));
 }
 
 core::UNetFilter& Pipeline::require(std::unique_ptr<core::UNetFilter>& f, const char* what,
@@ -66,6 +70,10 @@ PipelineReport Pipeline::run(Mode mode, const core::InputImages& in, const core:
     PipelineReport r;
     if (mode == Mode::MC) {
         r.mc = require(m_mc, "mc", mode).execute(in, dst, nthreads);
+        return r;
+    }
+    if (mode == Mode::Single) {
+        r.single = require(m_single, "single", mode).execute(in, dst, nthreads);
         return r;
     }
     if (mode == Mode::ExternalLuma && external_luma.empty())

@@ -16,14 +16,16 @@ namespace specden::ocio {
 /// the secondary denoiser's luminance (the paper's pipeline). keep-luma: SRd's
 /// chrominance with the noisy input's own luminance, for renders whose luminance has
 /// converged. external-luma: SRd's chrominance with the luminance of an image made
-/// elsewhere (another denoiser's output).
-enum class Mode { SRd, MC, Merged, KeepLuma, ExternalLuma };
+/// elsewhere (another denoiser's output). single: one all-in-one network that
+/// restores colour and luminance at once, with no second denoiser and no merge.
+enum class Mode { SRd, MC, Merged, KeepLuma, ExternalLuma, Single };
 
 const char* name_of(Mode m);
 /// Throws specden::Error naming the value and listing the modes.
 Mode parse_mode(const std::string& text);
 bool needs_srd(Mode m);
 bool needs_mc(Mode m);
+bool needs_single(Mode m);
 
 struct PipelineOptions {
     core::FilterOptions filter;
@@ -35,15 +37,18 @@ struct PipelineOptions {
 };
 
 struct PipelineReport {
-    std::optional<core::FilterReport> srd, mc;
+    std::optional<core::FilterReport> srd, mc, single;
     std::string summary() const;
+};
+
+/// The networks of a pipeline; each may be absent when no mode that needs it runs.
+struct PipelineModels {
+    std::optional<core::Model> srd, mc, single;
 };
 
 class Pipeline {
 public:
-    /// Either model may be absent when no mode that needs it will run.
-    Pipeline(std::optional<core::Model> srd, std::optional<core::Model> mc,
-             const PipelineOptions& options);
+    Pipeline(PipelineModels models, const PipelineOptions& options);
 
     /// Writes the result of `mode` into RGB of `dst`. Each network runs once.
     PipelineReport run(Mode mode, const core::InputImages& in, const core::ImageView& dst,
@@ -56,13 +61,14 @@ public:
     const ColorConfig& config() const { return m_config; }
     const core::UNetFilter* srd() const { return m_srd.get(); }
     const core::UNetFilter* mc() const { return m_mc.get(); }
+    const core::UNetFilter* single() const { return m_single.get(); }
 
 private:
     core::UNetFilter& require(std::unique_ptr<core::UNetFilter>& f, const char* what, Mode mode);
 
     ColorConfig m_config;
     YuvTransform m_yuv;
-    std::unique_ptr<core::UNetFilter> m_srd, m_mc;
+    std::unique_ptr<core::UNetFilter> m_srd, m_mc, m_single;
 };
 
 }  // namespace specden::ocio

@@ -52,10 +52,10 @@ Denoiser::Denoiser(const Options& opt) : m_impl(std::make_unique<Impl>())
     m_impl->opt = opt;
     try {
         m_impl->mode = ocio::parse_mode(opt.mode);
-        m_impl->pipeline =
-            load_pipeline(opt, ocio::needs_srd(m_impl->mode), ocio::needs_mc(m_impl->mode));
+        m_impl->pipeline = load_pipeline(opt, networks_for(opt.mode));
         core::Features f{true, false, false, false};
-        for (const core::UNetFilter* filter : {m_impl->pipeline->srd(), m_impl->pipeline->mc()})
+        for (const core::UNetFilter* filter :
+             {m_impl->pipeline->srd(), m_impl->pipeline->mc(), m_impl->pipeline->single()})
             if (filter) {
                 const core::Features& m = filter->model().features();
                 f.albedo |= m.albedo;

@@ -89,8 +89,13 @@ bool scene_selected(const std::string& folder, const std::string& scenes)
 std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& noisy,
                                 const OIIO::ImageBuf& ref, const Aux& aux, int nthreads)
 {
-    core::Features all = core::Features::all();
-    if (const core::UNetFilter* f = pipeline.srd()) all = f->model().features();
+    core::Features all{true, false, false, false};
+    for (const core::UNetFilter* f : {pipeline.srd(), pipeline.single()})
+        if (f) {
+            all.albedo |= f->model().features().albedo;
+            all.normal |= f->model().features().normal;
+            all.depth |= f->model().features().depth;
+        }
     Prepared p = prepare_denoise(noisy, aux, all, {});
     Prepared r = prepare_denoise(ref, {}, core::Features{}, p.roi);
     if (r.roi != p.roi || ref.roi() != noisy.roi())
@@ -101,6 +106,11 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
     std::vector<float> srd(size_t(w) * h * 3), mc(srd.size());
     pipeline.run_networks(p.images(), ImageView::packed(srd.data(), w, h, 3),
                           ImageView::packed(mc.data(), w, h, 3), nthreads);
+    std::vector<float> single;
+    if (pipeline.single()) {
+        single.resize(srd.size());
+        pipeline.run(ocio::Mode::Single, p.images(), ImageView::packed(single.data(), w, h, 3), {}, nthreads);
+    }
 
     std::vector<float>& gt = r.color;
     const ocio::YuvTransform& yuv = pipeline.yuv();
@@ -118,15 +128,17 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
     auto row = [&](const char* section, const char* name, std::vector<float>& img) {
         return measure(section, name, img, gt, w, h, exposure, split);
     };
-    return {row("", "noisy input", p.color),
-            row("a", "SRd", srd),
-            row("a", "MC", mc),
-            row("a", "merged", merged),
-            row("b", "GT.color + SRd.L", gt_color_srd_l),
+    std::vector<MetricRow> rows{row("", "noisy input", p.color), row("a", "SRd", srd), row("a", "MC", mc),
+                                row("a", "merged", merged)};
+    if (!single.empty())
+        rows.push_back(row("a", "all-in-one", single));
+    for (MetricRow r : {row("b", "GT.color + SRd.L", gt_color_srd_l),
             row("b", "GT.color + MC.L", gt_color_mc_l),
             row("b", "GT.L + SRd.color", gt_l_srd_color),
             row("b", "GT.L + MC.color", gt_l_mc_color),
-            row("c", "SRd.color + MC.L", srd_color_mc_l)};
+            row("c", "SRd.color + MC.L", srd_color_mc_l)})
+        rows.push_back(std::move(r));
+    return rows;
 }
 
 MetricRow measure_image(const std::string& name, const OIIO::ImageBuf& image, const OIIO::ImageBuf& ref,

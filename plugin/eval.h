@@ -27,7 +27,8 @@ struct EvalCase {
     int spp = 0;
 };
 
-/// Runs both networks once on `noisy` and measures every row against `ref`.
+/// Runs both networks (and the all-in-one network, when the pipeline has one) once
+/// on `noisy` and measures every row against `ref`.
 std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& noisy,
                                 const OIIO::ImageBuf& ref, const Aux& aux = {}, int nthreads = 0);
 

@@ -205,7 +205,13 @@ OIIO::ImageBuf image_with_rgb(const OIIO::ImageBuf& color, const Prepared& p,
     return result;
 }
 
-std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, bool srd, bool mc)
+NetworksWanted networks_for(const std::string& mode)
+{
+    const ocio::Mode m = ocio::parse_mode(mode);
+    return {ocio::needs_srd(m), ocio::needs_mc(m), ocio::needs_single(m)};
+}
+
+std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, NetworksWanted wanted)
 {
     if (opt.max_memory_mb <= 0)
         SPECDEN_ERROR("maxmem ", opt.max_memory_mb, " MiB: expected a positive size");
@@ -222,10 +228,11 @@ std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, bool srd, bool
     po.ocio_config = opt.ocio_config;
     po.working_space = opt.working_space;
     po.yuv_space = opt.yuv_space;
-    std::optional<core::Model> srd_model, mc_model;
-    if (srd) srd_model = load_model(opt.model, "srd");
-    if (mc) mc_model = load_model(opt.mc_model, "mc");
-    return std::make_unique<ocio::Pipeline>(std::move(srd_model), std::move(mc_model), po);
+    ocio::PipelineModels models;
+    if (wanted.srd) models.srd = load_model(opt.model, "srd");
+    if (wanted.mc) models.mc = load_model(opt.mc_model, "mc");
+    if (wanted.single) models.single = load_model(opt.single_model, "aio");
+    return std::make_unique<ocio::Pipeline>(std::move(models), po);
 }
 
 }  // namespace specden

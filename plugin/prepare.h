@@ -47,7 +47,13 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
 OIIO::ImageBuf image_with_rgb(const OIIO::ImageBuf& color, const Prepared& p,
                               const std::vector<float>& rgb, const std::string& layer = {});
 
-/// The pipeline for `opt`, with the models that `srd` / `mc` ask for.
-std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, bool srd, bool mc);
+/// Which networks a pipeline loads.
+struct NetworksWanted {
+    bool srd = false, mc = false, single = false;
+};
+NetworksWanted networks_for(const std::string& mode);
+
+/// The pipeline for `opt`, with the networks `wanted`.
+std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, NetworksWanted wanted);
 
 }  // namespace specden

@@ -106,6 +106,27 @@ TEST_CASE("denoise: a 1x1 image and an ROI work; a Denoiser runs many frames")
     CHECK(OIIO::ImageBufAlgo::compare(a, b, 0, 0).maxerror == 0.0);
 }
 
+TEST_CASE("denoise: mode single runs the all-in-one network alone")
+{
+    OIIO::ImageBuf src(fixture);
+    Options single;
+    single.mode = "single";
+    single.single_model = model;
+    single.model = single.mc_model = "not-loaded.safetensors";  // single needs neither
+    OIIO::ImageBuf a = denoise(src, {}, single);
+    REQUIRE_MESSAGE(!a.has_error(), a.geterror());
+    Options srd = test_options();
+    srd.mode = "srd";
+    OIIO::ImageBuf b = denoise(src, {}, srd);
+    REQUIRE_MESSAGE(!b.has_error(), b.geterror());
+    CHECK(OIIO::ImageBufAlgo::compare(a, b, 0, 0).maxerror == 0.0);  // same weights
+
+    single.single_model = "missing-aio.safetensors";
+    OIIO::ImageBuf dst;
+    CHECK_FALSE(denoise(dst, src, {}, single));
+    CHECK(dst.geterror().find("missing-aio.safetensors") != std::string::npos);
+}
+
 TEST_CASE("denoise: missing channels, mismatched AOVs and bad models are errors on dst")
 {
     OIIO::ImageBuf src(fixture);
@@ -150,6 +171,10 @@ TEST_CASE("command: a chain denoises and writes; bad input fails and loses nothi
     // Channel names given explicitly override discovery, and a wrong one is named.
     CHECK(cli::run_chain({fixture, "--denoise:albedoch=Albedo.R,Albedo.G,Albedo.B:depthch=P.Z" + m, "-o", out}) == 0);
     CHECK(run_error({fixture, "--denoise:depthch=Depth.V" + m}).find("tried \"Depth.V\"") != std::string::npos);
+    // The all-in-one network through the chain's modifiers.
+    CHECK(cli::run_chain({fixture, "--denoise:mode=single:singlemodel=" + model, "-o", out}) == 0);
+    CHECK(run_error({fixture, "--denoise:mode=single:singlemodel=" + dir + "/aio-missing.safetensors"})
+              .find("aio-missing.safetensors") != std::string::npos);
 
     // --eval after the chain: the reference against itself is exact.
     const std::string ref = std::string(SPECDEN_TEST_DATA) + "/glass64_ref.exr";

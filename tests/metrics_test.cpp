@@ -47,7 +47,7 @@ TEST_CASE("eval: the reference against itself is exact; rows follow Table 1; for
     Options opt;
     opt.model = SPECDEN_TEST_MODEL;
     opt.precision = "fp32";
-    auto pipeline = load_pipeline(opt, true, true);
+    auto pipeline = load_pipeline(opt, {true, true, false});
     const std::string ref = std::string(SPECDEN_TEST_DATA) + "/glass64_ref.exr";
     const std::string noisy = std::string(SPECDEN_TEST_DATA) + "/glass64_spp0016.exr";
     std::vector<MetricRow> self = evaluate(*pipeline, OIIO::ImageBuf(ref), OIIO::ImageBuf(ref));
@@ -72,6 +72,24 @@ TEST_CASE("eval: the reference against itself is exact; rows follow Table 1; for
     const core::Json json = core::Json::parse(format_eval(groups, "json"), "eval json");
     CHECK(json.as_array("")[0].find("rows")->as_array("")[0].find("psnr")->as_string("") == "inf");
     CHECK_THROWS_WITH_AS(format_eval(groups, "xml"), doctest::Contains("unknown format \"xml\""), Error);
+}
+
+TEST_CASE("eval: an all-in-one network adds its row after the merge")
+{
+    Options opt;
+    opt.model = opt.single_model = SPECDEN_TEST_MODEL;  // the same weights in both slots
+    opt.precision = "fp32";
+    auto pipeline = load_pipeline(opt, {true, true, true});
+    const std::string dir = SPECDEN_TEST_DATA;
+    const std::vector<MetricRow> rows = evaluate(*pipeline, OIIO::ImageBuf(dir + "/glass64_spp0016.exr"),
+                                                 OIIO::ImageBuf(dir + "/glass64_ref.exr"));
+    REQUIRE(rows.size() == 10);
+    CHECK(rows[4].name == "all-in-one");
+    CHECK(rows[4].section == "a");
+    CHECK(rows[5].name == "GT.color + SRd.L");
+    // Same weights, same input: the single network's output is SRd's.
+    CHECK(rows[4].mse == rows[1].mse);
+    CHECK(rows[4].mse != rows[3].mse);
 }
 
 TEST_CASE("eval: dataset folders are discovered, filtered by scene id and grouped by spp")

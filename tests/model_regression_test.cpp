@@ -12,7 +12,7 @@ TEST_CASE("models: the shipped models beat the noisy input by the stated margins
 {
     Options opt;
     opt.precision = "fp32";  // figures independent of the CPU's bf16 support
-    auto pipeline = load_pipeline(opt, true, true);
+    auto pipeline = load_pipeline(opt, {true, true, false});
     REQUIRE(pipeline->srd()->model().trained());
     REQUIRE(pipeline->mc()->model().trained());
     const std::string dir = SPECDEN_TEST_DATA;

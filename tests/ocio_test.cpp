@@ -146,7 +146,7 @@ TEST_CASE("pipeline: keep-luma keeps the input's Y; merged takes Y from MC and U
                                                   core::TransferKind::Linear, 2);
     ocio::PipelineOptions po;
     po.filter.precision = core::Precision::FP32;
-    ocio::Pipeline pipeline(srd, mc, po);
+    ocio::Pipeline pipeline({srd, mc, {}}, po);
     const int w = 24, h = 20;
     const size_t n = size_t(w) * h;
     std::vector<float> color = test::random_values(n * 3, 1, 0.f, 2.f), albedo(n * 3, 0.5f),

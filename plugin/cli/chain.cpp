@@ -131,6 +131,7 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     if (m.count("mode")) opt.mode = m.at("mode");
     if (m.count("model")) opt.model = m.at("model");
     if (m.count("mcmodel")) opt.mc_model = m.at("mcmodel");
+    if (m.count("singlemodel")) opt.single_model = m.at("singlemodel");
     if (m.count("ocio")) opt.ocio_config = m.at("ocio");
     if (m.count("colorspace")) opt.working_space = m.at("colorspace");
     if (m.count("yuv")) opt.yuv_space = m.at("yuv");
@@ -185,9 +186,10 @@ const std::vector<Command>& commands()
         {"--luma", 1, "FILE", "Luminance source for the next --denoise:mode=external-luma", {},
          [](State& s, const auto& a, const auto&) { s.aux.luma = read_image(s, a[0]); }},
         {"--denoise", 0, "", "Denoise the top image (AOVs found in it unless given)",
-         {{"mode", "name", "merged", "merged, srd, mc, keep-luma or external-luma (needs --luma)"},
+         {{"mode", "name", "merged", "merged, srd, mc, keep-luma, external-luma (needs --luma) or single"},
           {"model", "path", "models/srd.safetensors", "SRd weights file"},
           {"mcmodel", "path", "models/mc.safetensors", "secondary denoiser weights file"},
+          {"singlemodel", "path", "models/aio.safetensors", "all-in-one network weights file (mode single)"},
           {"ocio", "path", "$OCIO, else specden's", "OCIO config for the YUV merge"},
           {"colorspace", "name", "lin_rec709", "working colour space of the image"},
           {"yuv", "name", "ycbcr_bt709_srgb", "YUV space of the merge (or yuv_bt709, yuv_bt2020)"},

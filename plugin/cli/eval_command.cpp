@@ -31,6 +31,7 @@ int run_eval(const std::vector<std::string>& args)
     ap.arg("-o FILE").dest("output").help("Write the table to FILE instead of stdout").defaultval("");
     ap.arg("--model FILE").help("SRd weights (default: shipped srd)").defaultval("");
     ap.arg("--mc-model FILE").dest("mc_model").help("Secondary denoiser weights (default: shipped mc)").defaultval("");
+    ap.arg("--single-model FILE").dest("single_model").help("All-in-one network weights for its row (default: shipped aio, if any)").defaultval("");
     ap.arg("--precision P").help("auto, fp32 or bf16").defaultval("auto");
     ap.arg("--threads N").help("Threads (0 = all cores)").defaultval(0);
     ap.arg("--ocio FILE").help("OCIO config (default: $OCIO, else specden's)").defaultval("");
@@ -67,11 +68,13 @@ int run_eval(const std::vector<std::string>& args)
     Options opt;
     opt.model = ap["model"].get();
     opt.mc_model = ap["mc_model"].get();
+    opt.single_model = ap["single_model"].get();
     opt.precision = ap["precision"].get();
     opt.ocio_config = ap["ocio"].get();
     opt.working_space = ap["colorspace"].get();
     opt.yuv_space = ap["yuv"].get();
-    auto pipeline = load_pipeline(opt, true, true);
+    const bool single = !opt.single_model.empty() || std::filesystem::exists(shipped_model_path("aio"));
+    auto pipeline = load_pipeline(opt, {true, true, single});
     const int threads = ap["threads"].get<int>();
     const bool progress = isatty(2);
 

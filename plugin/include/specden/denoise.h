@@ -33,12 +33,15 @@ struct Aux {
 struct Options {
     /// "merged" (SRd colour + secondary denoiser luminance, the paper's pipeline),
     /// "srd", "mc" (secondary alone), "keep-luma" (SRd colour + the input's own
-    /// luminance) or "external-luma" (SRd colour + luminance of Aux::luma).
+    /// luminance), "external-luma" (SRd colour + luminance of Aux::luma) or "single"
+    /// (the all-in-one network alone: no second denoiser, no merge).
     std::string mode = "merged";
     /// SRd weights file; empty = the shipped models/srd.safetensors.
     std::string model;
     /// Secondary denoiser weights; empty = the shipped models/mc.safetensors.
     std::string mc_model;
+    /// All-in-one network weights for mode "single"; empty = the shipped models/aio.safetensors.
+    std::string single_model;
     /// OCIO config for the YUV merge; empty = $OCIO, else specden's own.
     std::string ocio_config;
     /// Working colour space of the images, and the YUV space of the merge.
