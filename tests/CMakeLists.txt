@@ -42,5 +42,7 @@ set_tests_properties("ocio: shipped config passes ociocheck" PROPERTIES
   PASS_REGULAR_EXPRESSION "Validation[^\n]*\n[ ]*passed" FAIL_REGULAR_EXPRESSION "ERROR")
 add_test(NAME "install: a downstream project builds with find_package(specden) and denoises"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+add_test(NAME "train: specden-train exports, fine-tunes with --init and records the budget"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_cli_test.sh $<TARGET_FILE:specden-train> ${CMAKE_CURRENT_SOURCE_DIR}/data)
 add_test(NAME "figures: the README's crops are what the shipped models make"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/figures_test.sh $<TARGET_FILE:specden_cli> ${PROJECT_SOURCE_DIR})

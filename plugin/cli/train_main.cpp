@@ -226,14 +226,28 @@ int run(int argc, const char** argv)
                   core::name_of(trainer.dtype()),
                   (long long)steps, to.batch, to.crop, to.adam.learning_rate, (long long)to.adam.warmup_steps, seed,
                   wall, double(steps - first) * to.batch / wall, last_loss, v.psnr, v.ssim, v.images);
+    // Fine-tuning: the exported file counts the steps of the weights it started from
+    // too, and says what they were, so that a model's whole budget stays on record.
+    std::string history = provenance;
+    long long total_steps = steps;
+    const std::string init = ap["init"].get();
+    if (!init.empty()) {
+        const auto& before = initial.weights().metadata;
+        const auto steps_before = before.find("train_steps");
+        if (steps_before != before.end())
+            total_steps += std::atoll(steps_before->second.c_str());
+        const auto provenance_before = before.find("provenance");
+        history += "; started from " + fs::path(init).filename().string() + " (" +
+                   (provenance_before != before.end() ? provenance_before->second : "no provenance") + ")";
+    }
     core::Model trained = trainer.model({{"trained", "true"},
-                                         {"provenance", provenance},
-                                         {"train_steps", std::to_string(steps)},
+                                         {"provenance", history},
+                                         {"train_steps", std::to_string(total_steps)},
                                          {"train_loss", core::train::name_of(to.loss.kind)},
                                          {"val_psnr", std::to_string(v.psnr)},
                                          {"val_ssim", std::to_string(v.ssim)}});
     trained.weights().save(output);
-    std::printf("specden-train: wrote %s (%d skipped steps)\n%s\n", output.c_str(), skipped, provenance);
+    std::printf("specden-train: wrote %s (%d skipped steps)\n%s\n", output.c_str(), skipped, history.c_str());
     return 0;
 }
 

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# specden-train end to end on a two-scene dataset made of the fixtures: a short run
+# exports weights, and a fine-tune from them (--init) records the whole budget.
+set -euo pipefail
+train=$1; data=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+for s in 1 2; do
+  mkdir -p "$tmp/data/scene_$s"
+  cp "$data/glass64_ref.exr" "$tmp/data/scene_$s/ref.exr"
+  cp "$data/glass64_spp0016.exr" "$tmp/data/scene_$s/spp0016.exr"
+done
+common=(--data "$tmp/data" --val-scenes 2 --net srd --batch 1 --crop 32 --log-every 1 --precision fp32)
+"$train" "${common[@]}" --steps 3 -o "$tmp/a.safetensors" > "$tmp/a.log"
+"$train" "${common[@]}" --steps 2 --loss mix-luma-chroma --init "$tmp/a.safetensors" -o "$tmp/b.safetensors" > "$tmp/b.log"
+header() { head -c 4096 "$1" | tr -d '\0'; }
+fail() { echo "train_cli_test: $*"; cat "$tmp/a.log" "$tmp/b.log"; exit 1; }
+grep -q 'step 3/3' "$tmp/a.log" || fail "no progress line for the last step"
+header "$tmp/a.safetensors" | grep -q '"train_steps":"3"' || fail "a.safetensors: train_steps is not 3"
+header "$tmp/b.safetensors" | grep -q '"train_steps":"5"' || fail "b.safetensors: train_steps is not 3 + 2"
+header "$tmp/b.safetensors" | grep -q 'started from a.safetensors' || fail "b.safetensors: provenance lacks its start"
+header "$tmp/b.safetensors" | grep -q '"train_loss":"mix-luma-chroma"' || fail "b.safetensors: loss not recorded"
+# A missing --init file is named and writes nothing.
+if "$train" "${common[@]}" --steps 1 --init "$tmp/none.safetensors" -o "$tmp/c.safetensors" 2> "$tmp/c.err"; then
+  fail "a missing --init file did not fail"
+fi
+grep -q 'none.safetensors' "$tmp/c.err" || fail "the error does not name the missing file: $(cat "$tmp/c.err")"
+[ ! -e "$tmp/c.safetensors" ] || fail "c.safetensors was written"
+echo "train_cli_test: ok"
