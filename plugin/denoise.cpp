@@ -96,15 +96,16 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
             for (const std::string& c : p.chosen)
                 s += "\n" + c;
             bool trained = true;
-            for (const core::UNetFilter* f : {m_impl->pipeline->srd(), m_impl->pipeline->mc()})
+            for (const core::UNetFilter* f :
+                 {m_impl->pipeline->srd(), m_impl->pipeline->mc(), m_impl->pipeline->single()})
                 if (f) {
                     s += "\n" + f->model().source() + ": network " + f->model().net().name +
                          (f->model().trained() ? "" : " (UNTRAINED weights)");
                     trained &= f->model().trained();
                 }
             s += "\n" + r.summary();
-            // Both networks read the same colour, so count the inputs once.
-            const core::FilterReport& first = r.srd ? *r.srd : *r.mc;
+            // Every network reads the same colour, so count the inputs once.
+            const core::FilterReport& first = r.srd ? *r.srd : r.single ? *r.single : r.mc.value();
             s += non_finite_line("colour", first.color_non_finite) +
                  non_finite_line("albedo", first.albedo_non_finite) +
                  non_finite_line("normal", first.normal_non_finite) +
