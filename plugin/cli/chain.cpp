@@ -186,7 +186,7 @@ const std::vector<Command>& commands()
         {"--luma", 1, "FILE", "Luminance source for the next --denoise:mode=external-luma", {},
          [](State& s, const auto& a, const auto&) { s.aux.luma = read_image(s, a[0]); }},
         {"--denoise", 0, "", "Denoise the top image (AOVs found in it unless given)",
-         {{"mode", "name", "merged", "merged, srd, mc, keep-luma, external-luma (needs --luma) or single"},
+         {{"mode", "name", "single", "single (all-in-one network), merged (the paper's), srd, mc, keep-luma or external-luma (needs --luma)"},
           {"model", "path", "models/srd.safetensors", "SRd weights file"},
           {"mcmodel", "path", "models/mc.safetensors", "secondary denoiser weights file"},
           {"singlemodel", "path", "models/aio.safetensors", "all-in-one network weights file (mode single)"},

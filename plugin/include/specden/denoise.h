@@ -31,11 +31,12 @@ struct Aux {
 };
 
 struct Options {
-    /// "merged" (SRd colour + secondary denoiser luminance, the paper's pipeline),
-    /// "srd", "mc" (secondary alone), "keep-luma" (SRd colour + the input's own
-    /// luminance), "external-luma" (SRd colour + luminance of Aux::luma) or "single"
-    /// (the all-in-one network alone: no second denoiser, no merge).
-    std::string mode = "merged";
+    /// "single" (default: the all-in-one network alone, no second denoiser and no
+    /// merge; it measured better than the merge, see the README), "merged" (SRd colour
+    /// + secondary denoiser luminance, the paper's pipeline), "srd", "mc" (secondary
+    /// alone), "keep-luma" (SRd colour + the input's own luminance) or
+    /// "external-luma" (SRd colour + luminance of Aux::luma).
+    std::string mode = "single";
     /// SRd weights file; empty = the shipped models/srd.safetensors.
     std::string model;
     /// Secondary denoiser weights; empty = the shipped models/mc.safetensors.
