@@ -33,9 +33,10 @@ doctest_discover_tests(specden_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DI
 
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_FOUND)
-  add_test(NAME "weights: shipped model reads by the safetensors rules (python)"
+  add_test(NAME "weights: shipped models read by the safetensors rules (python)"
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/read_safetensors.py
-                   ${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors)
+                   ${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors ${SPECDEN_SOURCE_MODELS_DIR}/mc.safetensors
+                   ${SPECDEN_SOURCE_MODELS_DIR}/aio.safetensors)
 endif()
 add_test(NAME "ocio: shipped config passes ociocheck"
          COMMAND ociocheck --iconfig ${PROJECT_SOURCE_DIR}/ocio/config/specden.ocio)

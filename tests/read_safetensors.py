@@ -39,8 +39,9 @@ def read(path):
     return meta, tensors
 
 if __name__ == "__main__":
-    meta, tensors = read(sys.argv[1])
-    assert meta["format"] == "specden.unet", meta
-    json.loads(meta["network"])
-    assert "enc_conv0.weight" in tensors and "dec_conv0.bias" in tensors
-    print(f"{sys.argv[1]}: {len(tensors)} tensors, network {json.loads(meta['network'])['name']}, trained={meta['trained']}")
+    for path in sys.argv[1:]:
+        meta, tensors = read(path)
+        assert meta["format"] == "specden.unet", meta
+        json.loads(meta["network"])
+        assert "enc_conv0.weight" in tensors and "dec_conv0.bias" in tensors
+        print(f"{path}: {len(tensors)} tensors, network {json.loads(meta['network'])['name']}, trained={meta['trained']}")

@@ -32,10 +32,10 @@ struct Aux {
 
 struct Options {
     /// "single" (default: the all-in-one network alone, no second denoiser and no
-    /// merge; it measured better than the merge, see the README), "merged" (SRd colour
-    /// + secondary denoiser luminance, the paper's pipeline), "srd", "mc" (secondary
-    /// alone), "keep-luma" (SRd colour + the input's own luminance) or
-    /// "external-luma" (SRd colour + luminance of Aux::luma).
+    /// merge; it matched or beat the merge at a third of the compute, see the README),
+    /// "merged" (SRd colour + secondary denoiser luminance, the paper's pipeline),
+    /// "srd", "mc" (secondary alone), "keep-luma" (SRd colour + the input's own
+    /// luminance) or "external-luma" (SRd colour + luminance of Aux::luma).
     std::string mode = "single";
     /// SRd weights file; empty = the shipped models/srd.safetensors.
     std::string model;
