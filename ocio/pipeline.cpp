@@ -38,6 +38,9 @@ std::string PipelineReport::summary() const
     if (srd) s += "srd: " + srd->summary();
     if (mc) s += (s.empty() ? "" : "\n") + std::string("mc: ") + mc->summary();
     if (single) s += (s.empty() ? "" : "\n") + std::string("single: ") + single->summary();
+    if (merge_fallbacks > 0)
+        s += (s.empty() ? "" : "\n") + std::string("merge: ") + std::to_string(merge_fallbacks) +
+             " pixels took the luminance source's colour (their chrominance image's luminance is near 0)";
     return s;
 }
 
@@ -84,11 +87,11 @@ PipelineReport Pipeline::run(Mode mode, const core::InputImages& in, const core:
         std::vector<float> luma(size_t(dst.width) * dst.height * 3);
         const auto luma_view = core::ImageView::packed(luma.data(), dst.width, dst.height, 3);
         r.mc = require(m_mc, "mc", mode).execute(in, luma_view, nthreads);
-        merge_luma(m_yuv, dst, luma_view);
+        r.merge_fallbacks = merge_luma(m_yuv, dst, luma_view);
         break;
     }
-    case Mode::KeepLuma: merge_luma(m_yuv, dst, in.color); break;
-    case Mode::ExternalLuma: merge_luma(m_yuv, dst, external_luma); break;
+    case Mode::KeepLuma: r.merge_fallbacks = merge_luma(m_yuv, dst, in.color); break;
+    case Mode::ExternalLuma: r.merge_fallbacks = merge_luma(m_yuv, dst, external_luma); break;
     default: break;
     }
     return r;

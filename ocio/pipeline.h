@@ -33,11 +33,13 @@ struct PipelineOptions {
     std::function<void(const char*, int, int)> progress;
     std::string ocio_config;  ///< empty: $OCIO, else specden's shipped config
     std::string working_space = "lin_rec709";
-    std::string yuv_space = "ycbcr_bt709_srgb";
+    std::string yuv_space = "yxy_bt709";
 };
 
 struct PipelineReport {
     std::optional<core::FilterReport> srd, mc, single;
+    /// Pixels the merge gave the luminance source's colour (see merge_luma).
+    size_t merge_fallbacks = 0;
     std::string summary() const;
 };
 

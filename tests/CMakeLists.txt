@@ -25,7 +25,7 @@ target_compile_definitions(specden_tests PRIVATE
   SPECDEN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   SPECDEN_TEST_MODEL="${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors"
   # What the shipped models must at least achieve on the fixture: about half of
-  # what they measured when shipped (+8.6 dB merged and +8.1 dB all-in-one PSNR; 6.2x and
+  # what they measured when shipped (+8.9 dB merged and +8.1 dB all-in-one PSNR; 6.2x and
   # 5.4x lower SRd and all-in-one chroma MSE).
   SPECDEN_MIN_PSNR_GAIN_DB=3.5
   SPECDEN_MIN_CHROMA_FACTOR=2.5)

@@ -146,7 +146,7 @@ TEST_CASE("denoise: missing channels, mismatched AOVs and bad models are errors 
     CHECK(dst2.geterror().find("does not cover") != std::string::npos);
 
     Options bad = test_options();
-    bad.single_model = "missing.safetensors";
+    bad.model = "missing.safetensors";
     OIIO::ImageBuf dst3;
     CHECK_FALSE(denoise(dst3, src, {}, bad));
     CHECK(dst3.geterror().find("missing.safetensors") != std::string::npos);
@@ -162,7 +162,7 @@ TEST_CASE("command: a chain denoises and writes; bad input fails and loses nothi
 {
     const std::string dir = scratch("cli");
     const std::string out = dir + "/out.exr";
-    const std::string m = ":singlemodel=" + model;
+    const std::string m = ":model=" + model;
     CHECK(cli::run_chain({fixture, "--denoise" + m, "-o", out}) == 0);
     OIIO::ImageBuf written(out);
     CHECK(written.spec().nchannels == 13);
@@ -201,7 +201,7 @@ TEST_CASE("command: a chain denoises and writes; bad input fails and loses nothi
     // A corrupt model leaves the existing output untouched.
     const std::string previous = file_bytes(out);
     std::ofstream(dir + "/bad.safetensors") << "not a model";
-    CHECK(run_error({fixture, "--denoise:singlemodel=" + dir + "/bad.safetensors", "-o", out})
+    CHECK(run_error({fixture, "--denoise:model=" + dir + "/bad.safetensors", "-o", out})
               .find("bad.safetensors") != std::string::npos);
     CHECK(file_bytes(out) == previous);
 
@@ -219,7 +219,7 @@ TEST_CASE("denoise: a truncated EXR is an error naming the file, and nothing is 
     const std::string bad = dir + "/cut.exr";
     fs::copy_file(fixture, bad);
     fs::resize_file(bad, fs::file_size(bad) / 2);
-    const std::string err = run_error({bad, "--denoise:singlemodel=" + model, "-o", dir + "/out.exr"});
+    const std::string err = run_error({bad, "--denoise:model=" + model, "-o", dir + "/out.exr"});
     CAPTURE(err);
     CHECK(err.find("cut.exr") != std::string::npos);
     CHECK_FALSE(fs::exists(dir + "/out.exr"));
@@ -264,7 +264,7 @@ TEST_CASE("denoise: empty images and regions, too little memory and unreadable f
 
     const std::string dir = scratch("formats");
     std::ofstream(dir + "/notes.exr") << "this is not an image";
-    const std::string err = run_error({dir + "/notes.exr", "--denoise:singlemodel=" + model, "-o", dir + "/out.exr"});
+    const std::string err = run_error({dir + "/notes.exr", "--denoise:model=" + model, "-o", dir + "/out.exr"});
     CAPTURE(err);
     CHECK(err.find("notes.exr") != std::string::npos);
     CHECK_FALSE(fs::exists(dir + "/out.exr"));

@@ -38,7 +38,8 @@ TEST_CASE("ocio: working -> YUV -> working is the identity, for every shipped sp
 {
     ocio::ColorConfig config;
     for (auto [working, yuv] : {std::pair{"lin_rec709", "yuv_bt709"}, std::pair{"lin_rec709", "yuv_bt2020"},
-                                std::pair{"acescg", "yuv_bt709"}}) {
+                                std::pair{"acescg", "yuv_bt709"}, std::pair{"lin_rec709", "ycbcr_bt709_srgb"},
+                                std::pair{"lin_rec709", "yxy_bt709"}}) {
         CAPTURE(working);
         CAPTURE(yuv);
         ocio::YuvTransform t(config, working, yuv);
@@ -89,6 +90,43 @@ TEST_CASE("merge: own Y and UV give the image back; GT.L changes luminance only"
     }
     CHECK(y_err <= 1e-4);
     CHECK(uv_err <= 1e-4);
+}
+
+TEST_CASE("merge: in yxy_bt709 it keeps the chromaticity and scales to the other luminance")
+{
+    ocio::ColorConfig config;
+    ocio::YuvTransform t(config, "lin_rec709", "yxy_bt709");
+    const int w = 11, h = 6;
+    // Positive colours: the ratio is defined where the chrominance image's Y is not 0.
+    std::vector<float> img = test::random_values(size_t(w) * h * 3, 7, 0.05f, 20.f),
+                       other = test::random_values(size_t(w) * h * 3, 8, 0.05f, 20.f);
+    std::vector<float> merged = img;
+    ocio::merge_luma(t, ImageView::packed(merged.data(), w, h, 3), ImageView::packed(other.data(), w, h, 3));
+    auto luminance = [](const float* p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; };
+    double worst = 0;
+    for (int p = 0; p < w * h; ++p) {
+        const double ratio = luminance(&other[p * 3]) / luminance(&img[p * 3]);
+        for (int c = 0; c < 3; ++c)
+            worst = std::max(worst, std::fabs(merged[p * 3 + c] - img[p * 3 + c] * ratio) /
+                                        std::max(1.0, std::fabs(img[p * 3 + c] * ratio)));
+    }
+    CHECK(worst < 1e-4);
+}
+
+TEST_CASE("merge: where the chrominance image's luminance is near 0, the luminance source's colour is kept")
+{
+    ocio::ColorConfig config;
+    ocio::YuvTransform t(config, "lin_rec709", "yxy_bt709");
+    // Pixel 0: Y = 0.2126 + 0.7152 G + 0.0722 = 1e-6 (out of gamut, as spectral renders
+    // are), so scaling it to Y = 1 would multiply it by 1e6. Pixel 1 is ordinary.
+    const float g = (1e-6f - 0.2848f) / 0.7152f;
+    std::vector<float> chroma = {1.f, g, 1.f, 0.5f, 0.4f, 0.3f}, luma = {1.f, 1.f, 1.f, 0.6f, 0.5f, 0.4f};
+    const size_t replaced =
+        ocio::merge_luma(t, ImageView::packed(chroma.data(), 2, 1, 3), ImageView::packed(luma.data(), 2, 1, 3));
+    CHECK(replaced == 1);
+    for (int c = 0; c < 3; ++c) CHECK(chroma[c] == luma[c]);
+    CHECK(std::isfinite(chroma[3]));
+    CHECK(chroma[3] != luma[3]);  // merged, not replaced
 }
 
 TEST_CASE("merge: works in place on an ROI of a larger image with extra channels")
@@ -146,6 +184,9 @@ TEST_CASE("pipeline: keep-luma keeps the input's Y; merged takes Y from MC and U
                                                   core::TransferKind::Linear, 2);
     ocio::PipelineOptions po;
     po.filter.precision = core::Precision::FP32;
+    // A linear space: the checks below are of which image each channel comes from,
+    // and untrained outputs near Y = 0 would make a ratio space's round trip inexact.
+    po.yuv_space = "yuv_bt709";
     ocio::Pipeline pipeline({srd, mc, {}}, po);
     const int w = 24, h = 20;
     const size_t n = size_t(w) * h;

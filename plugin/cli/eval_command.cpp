@@ -36,7 +36,7 @@ int run_eval(const std::vector<std::string>& args)
     ap.arg("--threads N").help("Threads (0 = all cores)").defaultval(0);
     ap.arg("--ocio FILE").help("OCIO config (default: $OCIO, else specden's)").defaultval("");
     ap.arg("--colorspace NAME").help("Working colour space").defaultval("lin_rec709");
-    ap.arg("--yuv NAME").help("YUV colour space of the merge").defaultval("ycbcr_bt709_srgb");
+    ap.arg("--yuv NAME").help("YUV colour space of the merge").defaultval("yxy_bt709");
 
     std::vector<const char*> argv{"specden eval"};
     for (const auto& a : args) argv.push_back(a.c_str());

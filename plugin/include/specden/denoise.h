@@ -31,12 +31,12 @@ struct Aux {
 };
 
 struct Options {
-    /// "single" (default: the all-in-one network alone, no second denoiser and no
-    /// merge; it matched or beat the merge at a third of the compute, see the README),
-    /// "merged" (SRd colour + secondary denoiser luminance, the paper's pipeline),
-    /// "srd", "mc" (secondary alone), "keep-luma" (SRd colour + the input's own
-    /// luminance) or "external-luma" (SRd colour + luminance of Aux::luma).
-    std::string mode = "single";
+    /// "merged" (default: SRd colour + secondary denoiser luminance, the paper's
+    /// pipeline), "single" (the all-in-one network alone: a third of the compute,
+    /// a little behind merged in MSE, see the README), "srd", "mc" (secondary alone),
+    /// "keep-luma" (SRd colour + the input's own luminance) or "external-luma" (SRd
+    /// colour + luminance of Aux::luma).
+    std::string mode = "merged";
     /// SRd weights file; empty = the shipped models/srd.safetensors.
     std::string model;
     /// Secondary denoiser weights; empty = the shipped models/mc.safetensors.
@@ -47,7 +47,7 @@ struct Options {
     std::string ocio_config;
     /// Working colour space of the images, and the YUV space of the merge.
     std::string working_space = "lin_rec709";
-    std::string yuv_space = "ycbcr_bt709_srgb";
+    std::string yuv_space = "yxy_bt709";
     /// "auto" (bf16 where the CPU has it), "fp32" or "bf16".
     std::string precision = "auto";
     /// Exposure applied before the network; 0 = automatic.
