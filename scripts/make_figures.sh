@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates the README's before/after crops from the shipped models:
-#   noisy | SRd | MC | merged | all-in-one | reference  ->  docs/figures/glass.png (and one PNG each)
+#   noisy | SRd | MC | merged | reference  ->  docs/figures/glass.png (and one PNG each)
 # Usage: scripts/make_figures.sh [OUTDIR] [SPECDEN_BINARY]
 # fp32 so that the figures do not depend on whether the CPU has bf16.
 set -euo pipefail
@@ -12,7 +12,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 noisy=examples/data/glass_spp0016.exr
 ref=examples/data/glass_ref.exr
-for mode in srd mc merged single; do
+for mode in srd mc merged; do
   "$specden" "$noisy" --denoise:mode=$mode:precision=fp32 -o:datatype=float "$tmp/$mode.exr" > /dev/null
 done
 # One display exposure for every panel (the example's automatic exposure), then sRGB.
@@ -23,8 +23,7 @@ to_png "$noisy" "$out/glass_noisy.png"
 to_png "$tmp/srd.exr" "$out/glass_srd.png"
 to_png "$tmp/mc.exr" "$out/glass_mc.png"
 to_png "$tmp/merged.exr" "$out/glass_merged.png"
-to_png "$tmp/single.exr" "$out/glass_single.png"
 to_png "$ref" "$out/glass_ref.png"
 oiiotool "$out/glass_noisy.png" "$out/glass_srd.png" "$out/glass_mc.png" "$out/glass_merged.png" \
-         "$out/glass_single.png" "$out/glass_ref.png" --mosaic:pad=4 6x1 -o "$out/glass.png"
+         "$out/glass_ref.png" --mosaic:pad=4 5x1 -o "$out/glass.png"
 echo "figures: wrote $out/glass.png"

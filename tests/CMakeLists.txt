@@ -25,8 +25,7 @@ target_compile_definitions(specden_tests PRIVATE
   SPECDEN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   SPECDEN_TEST_MODEL="${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors"
   # What the shipped models must at least achieve on the fixture: about half of
-  # what they measured when shipped (+8.9 dB merged and +8.1 dB all-in-one PSNR; 6.2x and
-  # 5.4x lower SRd and all-in-one chroma MSE).
+  # what they measured when shipped (+8.9 dB merged PSNR, 6.0x lower SRd chroma MSE).
   SPECDEN_MIN_PSNR_GAIN_DB=3.5
   SPECDEN_MIN_CHROMA_FACTOR=2.5)
 doctest_discover_tests(specden_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
@@ -35,8 +34,7 @@ find_package(Python3 COMPONENTS Interpreter)
 if(Python3_FOUND)
   add_test(NAME "weights: shipped models read by the safetensors rules (python)"
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/read_safetensors.py
-                   ${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors ${SPECDEN_SOURCE_MODELS_DIR}/mc.safetensors
-                   ${SPECDEN_SOURCE_MODELS_DIR}/aio.safetensors)
+                   ${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors ${SPECDEN_SOURCE_MODELS_DIR}/mc.safetensors)
 endif()
 add_test(NAME "ocio: shipped config passes ociocheck"
          COMMAND ociocheck --iconfig ${PROJECT_SOURCE_DIR}/ocio/config/specden.ocio)

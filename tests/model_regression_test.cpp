@@ -12,25 +12,20 @@ TEST_CASE("models: the shipped models beat the noisy input by the stated margins
 {
     Options opt;
     opt.precision = "fp32";  // figures independent of the CPU's bf16 support
-    auto pipeline = load_pipeline(opt, {true, true, true});
+    auto pipeline = load_pipeline(opt, {true, true, false});
     REQUIRE(pipeline->srd()->model().trained());
     REQUIRE(pipeline->mc()->model().trained());
-    REQUIRE(pipeline->single()->model().trained());
     const std::string dir = SPECDEN_TEST_DATA;
     const std::vector<MetricRow> rows = evaluate(*pipeline, OIIO::ImageBuf(dir + "/glass64_spp0016.exr"),
                                                  OIIO::ImageBuf(dir + "/glass64_ref.exr"));
-    const MetricRow &noisy = rows[0], &srd = rows[1], &merged = rows[3], &single = rows[4];
+    const MetricRow &noisy = rows[0], &srd = rows[1], &merged = rows[3];
     REQUIRE(noisy.name == "noisy input");
     REQUIRE(merged.name == "merged");
-    REQUIRE(single.name == "all-in-one");
-    MESSAGE("PSNR noisy " << noisy.psnr << ", SRd " << srd.psnr << ", merged " << merged.psnr << ", all-in-one "
-                          << single.psnr << "; chroma MSE noisy " << noisy.chroma_mse << ", SRd " << srd.chroma_mse
-                          << ", all-in-one " << single.chroma_mse);
+    MESSAGE("PSNR noisy " << noisy.psnr << ", SRd " << srd.psnr << ", merged " << merged.psnr
+                          << "; chroma MSE noisy " << noisy.chroma_mse << ", SRd " << srd.chroma_mse);
     // Margins: about half of what the shipped models measured on this crop when
     // they were trained (see the README), so noise in retraining passes and a
     // broken model does not.
     CHECK(merged.psnr - noisy.psnr >= SPECDEN_MIN_PSNR_GAIN_DB);
     CHECK(srd.chroma_mse * SPECDEN_MIN_CHROMA_FACTOR <= noisy.chroma_mse);
-    CHECK(single.psnr - noisy.psnr >= SPECDEN_MIN_PSNR_GAIN_DB);
-    CHECK(single.chroma_mse * SPECDEN_MIN_CHROMA_FACTOR <= noisy.chroma_mse);
 }

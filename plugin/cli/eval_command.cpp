@@ -31,7 +31,7 @@ int run_eval(const std::vector<std::string>& args)
     ap.arg("-o FILE").dest("output").help("Write the table to FILE instead of stdout").defaultval("");
     ap.arg("--model FILE").help("SRd weights (default: shipped srd)").defaultval("");
     ap.arg("--mc-model FILE").dest("mc_model").help("Secondary denoiser weights (default: shipped mc)").defaultval("");
-    ap.arg("--single-model FILE").dest("single_model").help("All-in-one network weights for its row (default: shipped aio, if any)").defaultval("");
+    ap.arg("--single-model FILE").dest("single_model").help("All-in-one network weights: adds its row (default: models/aio.safetensors if present)").defaultval("");
     ap.arg("--precision P").help("auto, fp32 or bf16").defaultval("auto");
     ap.arg("--threads N").help("Threads (0 = all cores)").defaultval(0);
     ap.arg("--ocio FILE").help("OCIO config (default: $OCIO, else specden's)").defaultval("");

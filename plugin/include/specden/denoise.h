@@ -32,8 +32,8 @@ struct Aux {
 
 struct Options {
     /// "merged" (default: SRd colour + secondary denoiser luminance, the paper's
-    /// pipeline), "single" (the all-in-one network alone: a third of the compute,
-    /// a little behind merged in MSE, see the README), "srd", "mc" (secondary alone),
+    /// pipeline), "single" (an all-in-one network alone, from single_model; none is
+    /// shipped, see the README), "srd", "mc" (secondary alone),
     /// "keep-luma" (SRd colour + the input's own luminance) or "external-luma" (SRd
     /// colour + luminance of Aux::luma).
     std::string mode = "merged";
@@ -41,7 +41,8 @@ struct Options {
     std::string model;
     /// Secondary denoiser weights; empty = the shipped models/mc.safetensors.
     std::string mc_model;
-    /// All-in-one network weights for mode "single"; empty = the shipped models/aio.safetensors.
+    /// All-in-one network weights for mode "single"; empty = models/aio.safetensors
+    /// (not shipped: the attempt did not beat SRd, see the README).
     std::string single_model;
     /// OCIO config for the YUV merge; empty = $OCIO, else specden's own.
     std::string ocio_config;
