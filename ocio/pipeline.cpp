@@ -59,6 +59,19 @@ Pipeline::Pipeline(PipelineModels models, const PipelineOptions& options)
         m_single = std::make_unique<core::UNetFilter>(std::move(*models.single), filter_options("single"));
 }
 
+core::Features Pipeline::features() const
+{
+    core::Features f{true, false, false, false};
+    for (const core::UNetFilter* filter : {srd(), mc(), single()})
+        if (filter) {
+            const core::Features& m = filter->model().features();
+            f.albedo |= m.albedo;
+            f.normal |= m.normal;
+            f.depth |= m.depth;
+        }
+    return f;
+}
+
 core::UNetFilter& Pipeline::require(std::unique_ptr<core::UNetFilter>& f, const char* what,
                                     Mode mode)
 {

@@ -64,6 +64,8 @@ public:
     const core::UNetFilter* srd() const { return m_srd.get(); }
     const core::UNetFilter* mc() const { return m_mc.get(); }
     const core::UNetFilter* single() const { return m_single.get(); }
+    /// What the loaded networks read between them (colour always).
+    core::Features features() const;
 
 private:
     core::UNetFilter& require(std::unique_ptr<core::UNetFilter>& f, const char* what, Mode mode);

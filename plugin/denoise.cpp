@@ -53,16 +53,7 @@ Denoiser::Denoiser(const Options& opt) : m_impl(std::make_unique<Impl>())
     try {
         m_impl->mode = ocio::parse_mode(opt.mode);
         m_impl->pipeline = load_pipeline(opt, networks_for(opt.mode));
-        core::Features f{true, false, false, false};
-        for (const core::UNetFilter* filter :
-             {m_impl->pipeline->srd(), m_impl->pipeline->mc(), m_impl->pipeline->single()})
-            if (filter) {
-                const core::Features& m = filter->model().features();
-                f.albedo |= m.albedo;
-                f.normal |= m.normal;
-                f.depth |= m.depth;
-            }
-        m_impl->features = f;
+        m_impl->features = m_impl->pipeline->features();
     } catch (const std::exception& e) {
         m_impl->error = e.what();
     }

@@ -89,14 +89,7 @@ bool scene_selected(const std::string& folder, const std::string& scenes)
 std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& noisy,
                                 const OIIO::ImageBuf& ref, const Aux& aux, int nthreads)
 {
-    core::Features all{true, false, false, false};
-    for (const core::UNetFilter* f : {pipeline.srd(), pipeline.single()})
-        if (f) {
-            all.albedo |= f->model().features().albedo;
-            all.normal |= f->model().features().normal;
-            all.depth |= f->model().features().depth;
-        }
-    Prepared p = prepare_denoise(noisy, aux, all, {});
+    Prepared p = prepare_denoise(noisy, aux, pipeline.features(), {});
     Prepared r = prepare_denoise(ref, {}, core::Features{}, p.roi);
     if (r.roi != p.roi || ref.roi() != noisy.roi())
         SPECDEN_ERROR(image_name(ref, "reference"), ": reference is ", ref.roi().width(), "x",

@@ -350,7 +350,12 @@ double loss_and_gradient(const LossOptions& o, const T* x, const T* y, int batch
         // Planes [channel][batch], so that each channel's planes are contiguous.
         const size_t plane = size_t(height) * width;
         const auto& m = o.yuv_from_rgb;
-        std::vector<T> xs(count), ys(count), gs(count, T(0));
+        // Reused across steps, as the MS-SSIM workspace is: fresh buffers would
+        // page-fault every step.
+        static thread_local std::vector<T> xs, ys, gs;
+        xs.resize(count);
+        ys.resize(count);
+        gs.assign(count, T(0));
         for (int b = 0; b < batch; ++b)
             for (int r = 0; r < 3; ++r) {
                 const double offset = r == 0 ? 0.0 : 0.5;
