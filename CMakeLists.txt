@@ -26,6 +26,7 @@ specden_require(OpenImageIO libopenimageio-dev)
 # Debian 12 puts OCIO's config straight in /usr/share/cmake, outside the search pattern.
 specden_require(OpenColorIO libopencolorio-dev PATHS /usr/share/cmake)
 specden_require(OpenEXR libopenexr-dev)
+specden_require(nlohmann_json nlohmann-json3-dev)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 if(SPECDEN_BUILD_TESTS)
   specden_require(doctest doctest-dev)

@@ -8,7 +8,7 @@ add_library(specden_core STATIC
   features.cpp
   image_stats.cpp
   input_process.cpp
-  json.cpp
+  json_fields.cpp
   metrics.cpp
   model.cpp
   network.cpp
@@ -31,6 +31,8 @@ target_include_directories(specden_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 # Core headers name oneDNN types (tensors, ops); only plugin/include is public API.
 target_link_libraries(specden_core PUBLIC DNNL::dnnl OpenMP::OpenMP_CXX)
+# Header-only, and only inside the core: downstream projects do not need it.
+target_link_libraries(specden_core PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 set_target_properties(specden_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(specden_core PRIVATE -Wall -Wextra)
 # Lets GCC call glibc's vector expf/logf/powf (libmvec) in the transfer loops. The

@@ -2,7 +2,7 @@
 #include "unet.h"
 
 #include "error.h"
-#include "json.h"
+#include "json_fields.h"
 
 namespace specden::core {
 
@@ -51,50 +51,50 @@ void UNetDesc::validate() const
 
 std::string UNetDesc::to_json() const
 {
-    auto ints = [](const std::vector<int>& v) {
-        Json::Array a;
-        for (int i : v) a.emplace_back(Json(i));
-        return Json(std::move(a));
-    };
     const char* act = activation == Activation::ReLU        ? "relu"
                       : activation == Activation::LeakyReLU ? "leaky_relu"
                                                             : "none";
-    return Json(Json::Object{{"name", Json(name)},
-                             {"enc_channels", ints(enc_channels)},
-                             {"dec_channels", ints(dec_channels)},
-                             {"activation", Json(act)},
-                             {"slope", Json(double(slope))},
-                             {"linear_output", Json(linear_output)},
-                             {"out_channels", Json(out_channels)}})
-        .dump();
+    return dump_json(Json{{"name", name},
+                          {"enc_channels", enc_channels},
+                          {"dec_channels", dec_channels},
+                          {"activation", act},
+                          {"slope", slope},
+                          {"linear_output", linear_output},
+                          {"out_channels", out_channels}});
 }
 
 UNetDesc UNetDesc::from_json(const std::string& text, const std::string& what)
 {
-    const Json j = Json::parse(text, what);
+    const Json j = parse_json(text, what);
+    json_object(j, what);
     auto field = [&](const char* key) -> const Json& {
-        const Json* v = j.find(key);
+        const Json* v = json_find(j, key);
         if (!v) SPECDEN_ERROR(what, ": no \"", key, "\"");
         return *v;
     };
     auto ints = [&](const char* key) {
         std::vector<int> out;
-        for (const Json& v : field(key).as_array(what + " " + key))
-            out.push_back(int(v.as_index(what + " " + key)));
+        for (const Json& v : json_array(field(key), what + " " + key)) {
+            const uint64_t c = json_index(v, what + " " + key);
+            if (c > 4096) SPECDEN_ERROR(what, ": ", key, " has a channel count of ", c);
+            out.push_back(int(c));
+        }
         return out;
     };
     UNetDesc d;
-    d.name = field("name").as_string(what + " name");
+    d.name = json_string(field("name"), what + " name");
     d.enc_channels = ints("enc_channels");
     d.dec_channels = ints("dec_channels");
-    const std::string& act = field("activation").as_string(what + " activation");
+    const std::string& act = json_string(field("activation"), what + " activation");
     if (act == "relu") d.activation = Activation::ReLU;
     else if (act == "leaky_relu") d.activation = Activation::LeakyReLU;
     else if (act == "none") d.activation = Activation::None;
     else SPECDEN_ERROR(what, ": unknown activation \"", act, "\"");
-    d.slope = float(field("slope").as_number(what + " slope"));
-    d.linear_output = field("linear_output").as_bool(what + " linear_output");
-    d.out_channels = int(field("out_channels").as_index(what + " out_channels"));
+    d.slope = float(json_number(field("slope"), what + " slope"));
+    d.linear_output = json_bool(field("linear_output"), what + " linear_output");
+    const uint64_t out_channels = json_index(field("out_channels"), what + " out_channels");
+    if (out_channels > 64) SPECDEN_ERROR(what, ": output channel count ", out_channels);
+    d.out_channels = int(out_channels);
     d.validate();
     return d;
 }

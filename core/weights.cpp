@@ -4,7 +4,7 @@
 #include "atomic_file.h"
 #include "bf16.h"
 #include "error.h"
-#include "json.h"
+#include "json_fields.h"
 
 #include <algorithm>
 #include <cmath>
@@ -112,38 +112,38 @@ Weights Weights::parse(const std::string& bytes, const std::string& source)
     if (header_len > max_header_bytes || header_len > bytes.size() - 8)
         SPECDEN_ERROR(source, ": header length ", header_len, " exceeds the file's ",
                       bytes.size() - 8, " remaining bytes (truncated or not safetensors)");
-    const Json header = Json::parse(bytes.substr(8, header_len), source + ": header");
+    const Json header = parse_json(bytes.substr(8, header_len), source + ": header");
     const size_t data_begin = 8 + header_len;
     const uint64_t data_size = bytes.size() - data_begin;
 
     struct Range { uint64_t begin, end; std::string name; };
     std::vector<Range> ranges;
-    for (const auto& [name, entry] : header.as_object(source + ": header")) {
+    for (const auto& [name, entry] : json_object(header, source + ": header").items()) {
         if (name == "__metadata__") {
-            for (const auto& [k, v] : entry.as_object(source + ": __metadata__"))
-                w.metadata[k] = v.as_string(source + ": __metadata__ \"" + k + "\"");
+            for (const auto& [k, v] : json_object(entry, source + ": __metadata__").items())
+                w.metadata[k] = json_string(v, source + ": __metadata__ \"" + k + "\"");
             continue;
         }
         const std::string what = source + ": tensor \"" + name + "\"";
-        const Json* dtype = entry.find("dtype");
-        const Json* shape = entry.find("shape");
-        const Json* offsets = entry.find("data_offsets");
+        const Json* dtype = json_find(json_object(entry, what), "dtype");
+        const Json* shape = json_find(entry, "shape");
+        const Json* offsets = json_find(entry, "data_offsets");
         if (!dtype || !shape || !offsets)
             SPECDEN_ERROR(what, " needs dtype, shape and data_offsets");
-        const std::string& dt = dtype->as_string(what + " dtype");
+        const std::string& dt = json_string(*dtype, what + " dtype");
         const size_t elem = dtype_byte_size(dt);
         if (elem == 0)
             SPECDEN_ERROR(what, " has unsupported dtype \"", dt, "\" (expected F32, F16 or BF16)");
         WeightTensor t;
         uint64_t count = 1;
-        for (const Json& d : shape->as_array(what + " shape")) {
-            t.shape.push_back(int64_t(d.as_index(what + " shape")));
+        for (const Json& d : json_array(*shape, what + " shape")) {
+            t.shape.push_back(int64_t(json_index(d, what + " shape")));
             count *= uint64_t(t.shape.back());
         }
-        const auto& off = offsets->as_array(what + " data_offsets");
+        const Json& off = json_array(*offsets, what + " data_offsets");
         if (off.size() != 2)
             SPECDEN_ERROR(what, ": data_offsets must be [begin, end]");
-        const uint64_t begin = off[0].as_index(what), end = off[1].as_index(what);
+        const uint64_t begin = json_index(off[0], what), end = json_index(off[1], what);
         if (begin > end || end > data_size)
             SPECDEN_ERROR(what, ": bytes [", begin, ", ", end, ") lie outside the ", data_size,
                           " data bytes (truncated file?)");
@@ -187,16 +187,10 @@ Weights Weights::parse(const std::string& bytes, const std::string& source)
 
 std::string Weights::serialize(DataType dtype) const
 {
-    Json::Object header;
-    Json::Object meta;
-    for (const auto& [k, v] : metadata)
-        meta.emplace(k, Json(v));
-    header.emplace("__metadata__", Json(std::move(meta)));
+    Json header = Json::object();
+    header["__metadata__"] = Json(metadata);
     std::string data;
     for (const auto& [name, t] : tensors) {
-        Json::Array shape;
-        for (int64_t d : t.shape)
-            shape.emplace_back(Json(d));
         const int64_t begin = int64_t(data.size());
         for (float v : t.values) {
             if (dtype == DataType::F32) {
@@ -210,13 +204,11 @@ std::string Weights::serialize(DataType dtype) const
                 data += char(h >> 8);
             }
         }
-        Json::Object entry;
-        entry.emplace("dtype", Json(dtype == DataType::F32 ? "F32" : "BF16"));
-        entry.emplace("shape", Json(std::move(shape)));
-        entry.emplace("data_offsets", Json(Json::Array{Json(begin), Json(int64_t(data.size()))}));
-        header.emplace(name, Json(std::move(entry)));
+        header[name] = {{"dtype", dtype == DataType::F32 ? "F32" : "BF16"},
+                        {"shape", t.shape},
+                        {"data_offsets", {begin, int64_t(data.size())}}};
     }
-    std::string json = Json(std::move(header)).dump();
+    std::string json = dump_json(header);
     // Pad with spaces to 8 bytes so the data is aligned, as safetensors' writer does.
     json.append((8 - json.size() % 8) % 8, ' ');
     std::string out(8, '\0');

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Metrics against values worked out by hand, and the evaluation around them.
 #include "core/error.h"
-#include "core/json.h"
+#include "core/json_fields.h"
 #include "core/metrics.h"
 #include "plugin/eval.h"
 #include "plugin/prepare.h"
@@ -69,8 +69,8 @@ TEST_CASE("eval: the reference against itself is exact; rows follow Table 1; for
     CHECK(md.find("| noisy input | 0.000 | inf | 1.000 |") != std::string::npos);
     const std::string csv = format_eval(groups, "csv");
     CHECK(csv.find("\"noisy input\",0.0000,inf,") != std::string::npos);
-    const core::Json json = core::Json::parse(format_eval(groups, "json"), "eval json");
-    CHECK(json.as_array("")[0].find("rows")->as_array("")[0].find("psnr")->as_string("") == "inf");
+    const core::Json json = core::parse_json(format_eval(groups, "json"), "eval json");
+    CHECK(json.at(0).at("rows").at(0).at("psnr") == "inf");
     CHECK_THROWS_WITH_AS(format_eval(groups, "xml"), doctest::Contains("unknown format \"xml\""), Error);
 }
 

@@ -2,7 +2,7 @@
 #include "core/error.h"
 #include "core/image_stats.h"
 #include "core/input_process.h"
-#include "core/json.h"
+#include "core/json_fields.h"
 #include "core/transfer.h"
 #include "test_util.h"
 
@@ -81,16 +81,32 @@ TEST_CASE("input process: maps each feature to the network's range and zero-pads
     }
 }
 
-TEST_CASE("json: parses and writes the safetensors subset, rejects malformed text")
+TEST_CASE("json: strict parsing through nlohmann-json, with errors naming the document and the byte")
 {
-    auto j = core::Json::parse(R"({"a":[1,2.5,-3e2],"b":{"c":"x\"y\u00e9"},"d":true,"e":null})", "t");
-    CHECK(j.find("a")->as_array("a")[2].as_number("") == -300.0);
-    CHECK(j.find("b")->find("c")->as_string("") == "x\"y\xc3\xa9");
-    CHECK(core::Json::parse(j.dump(), "again").dump() == j.dump());
-    for (const char* bad : {"{", "{\"a\":}", "[1,]", "{\"a\":1}x", "\"\\q\"", "{\"a\":1,\"a\":2}"}) {
+    auto j = core::parse_json(R"({"a":[1,2.5,-3e2],"b":{"c":"x\"y\u00e9"},"d":true,"e":null})", "t");
+    CHECK(core::json_number(core::json_array(*core::json_find(j, "a"), "a")[2], "") == -300.0);
+    CHECK(core::json_string(j["b"]["c"], "") == "x\"y\xc3\xa9");
+    CHECK(core::parse_json(core::dump_json(j), "again") == j);
+    for (const char* bad : {"{", "{\"a\":}", "[1,]", "{\"a\":1}x", "\"\\q\"", "{\"a\":1,\"a\":2}", ""}) {
         CAPTURE(bad);
-        CHECK_THROWS_AS(core::Json::parse(bad, "t"), Error);
+        CHECK_THROWS_WITH_AS(core::parse_json(bad, "t"), doctest::Contains("t: invalid JSON"), Error);
     }
-    CHECK_THROWS_WITH(core::Json::parse("[1]", "hdr").as_object("hdr"),
+    CHECK_THROWS_WITH(core::parse_json("{\"a\":1,\"a\":2}", "hdr"), doctest::Contains("duplicate key \"a\""));
+    CHECK_THROWS_WITH(core::parse_json("[1,]", "hdr"), doctest::Contains("at byte 3"));
+    // Nesting is bounded, so a hostile header cannot exhaust the stack.
+    CHECK_THROWS_WITH(core::parse_json(std::string(100, '[') + std::string(100, ']'), "hdr"),
+                      doctest::Contains("nested deeper than 64"));
+    CHECK_NOTHROW(core::parse_json(std::string(64, '[') + std::string(64, ']'), "hdr"));
+    // The same key in two different objects is fine.
+    CHECK_NOTHROW(core::parse_json(R"({"a":{"k":1},"b":{"k":2}})", "hdr"));
+    CHECK_THROWS_WITH(core::json_object(core::parse_json("[1]", "hdr"), "hdr"),
                       doctest::Contains("hdr: expected an object, found an array"));
+    CHECK_THROWS_WITH(core::json_index(core::parse_json("[-1]", "h")[0], "shape"),
+                      doctest::Contains("shape: expected a non-negative integer"));
+    CHECK_THROWS_WITH(core::json_index(core::parse_json("[2.5]", "h")[0], "shape"),
+                      doctest::Contains("shape: expected a non-negative integer"));
+    CHECK(core::json_index(core::parse_json("[3e2]", "h")[0], "shape") == 300);
+    CHECK(core::json_find(core::parse_json("[1]", "h"), "a") == nullptr);
+    // Invalid UTF-8 in a string is replaced on output instead of throwing.
+    CHECK_NOTHROW(core::dump_json(core::Json(std::string("bad \xff byte"))));
 }

@@ -124,7 +124,9 @@ void Trainer::load_checkpoint(const std::string& path)
     const auto it = w.metadata.find("checkpoint_step");
     if (it == w.metadata.end())
         SPECDEN_ERROR(path, ": not a specden-train checkpoint (no \"checkpoint_step\")");
-    if (w.meta("network") != m_initial.weights().meta("network"))
+    // Compared as networks, not as text: files written before and after a change of
+    // JSON writer spell the same description differently.
+    if (UNetDesc::from_json(w.meta("network"), path + ": network").to_json() != m_initial.net().to_json())
         SPECDEN_ERROR(path, ": checkpoint is for another network (", w.meta("network"), ")");
     auto& params = m_net->params();
     for (size_t i = 0; i < params.size(); ++i) {

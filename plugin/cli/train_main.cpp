@@ -3,7 +3,6 @@
 // validation, checkpoints that resume exactly, and export to a weights file.
 #include "core/error.h"
 #include "core/image_stats.h"
-#include "core/json.h"
 #include "core/metrics.h"
 #include "ocio/yuv.h"
 #include "plugin/prepare.h"
