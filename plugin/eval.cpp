@@ -64,6 +64,8 @@ std::string number(double v, int decimals)
     return buf;
 }
 
+}  // namespace
+
 bool scene_selected(const std::string& folder, const std::string& scenes)
 {
     if (scenes.empty()) return true;
@@ -83,8 +85,6 @@ bool scene_selected(const std::string& folder, const std::string& scenes)
     }
     return false;
 }
-
-}  // namespace
 
 std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& noisy,
                                 const OIIO::ImageBuf& ref, const Aux& aux, int nthreads)

@@ -21,6 +21,10 @@ struct MetricRow {
     double rel_mse = 0;                   ///< HDR relative MSE
 };
 
+/// Whether a scene folder's trailing id is among `scenes` (ids and ranges,
+/// "1012-1015,1020"; empty selects every scene). Throws on a malformed list.
+bool scene_selected(const std::string& folder, const std::string& scenes);
+
 /// One noisy render of a scene against its reference.
 struct EvalCase {
     std::string scene, noisy_path, ref_path;

@@ -97,3 +97,46 @@ TEST_CASE("dataset: a truncated or incomplete file is an error naming it")
     }
     fs::remove_all(root);
 }
+
+TEST_CASE("dataset: grey scenes train towards an achromatic target, other scenes towards the reference")
+{
+    const fs::path root = make_dataset("specden_dataset_grey");
+    DatasetOptions o;
+    o.dir = root.string();
+    o.grey_scenes = "2";
+    Dataset grey(o);
+    CHECK(grey.scene_count() == 2);
+    CHECK(grey.grey_scene_count() == 1);
+    o.grey_scenes = "";
+    Dataset plain(o);
+    CHECK(plain.grey_scene_count() == 0);
+
+    // The same draw from both datasets: where it comes from scene_2 the target is
+    // R = G = B = Y of the reference; from scene_1 it is the reference itself.
+    int grey_crops = 0, coloured_crops = 0;
+    for (int64_t step = 0; step < 16; ++step) {
+        core::train::TrainCrop g, p;
+        grey.sample(step, 0, 16, g);
+        plain.sample(step, 0, 16, p);
+        REQUIRE(g.color == p.color);
+        double spread = 0, luma_error = 0;
+        for (size_t i = 0; i < g.target.size(); i += 3) {
+            spread += std::max({g.target[i], g.target[i + 1], g.target[i + 2]}) -
+                      std::min({g.target[i], g.target[i + 1], g.target[i + 2]});
+            // The channels may be permuted, so compare the permutation-free mean.
+            const double y = g.target[i];
+            const double mean = (p.target[i] + p.target[i + 1] + p.target[i + 2]) / 3.0;
+            luma_error += std::abs(y - mean) / (std::abs(mean) + 1e-3);
+        }
+        if (g.target == p.target) {
+            ++coloured_crops;
+        } else {
+            ++grey_crops;
+            CHECK(spread == 0.0);
+            // Y is a weighted mean of the channels, so it stays close to their mean.
+            CHECK(luma_error / double(g.target.size() / 3) < 0.5);
+        }
+    }
+    CHECK(grey_crops > 0);
+    CHECK(coloured_crops > 0);
+}

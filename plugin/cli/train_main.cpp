@@ -86,6 +86,7 @@ int run(int argc, const char** argv)
         .exit_on_error(false);
     ap.arg("--data DIR").help("Dataset folder: scene folders with ref.exr and sppNNNN.exr").defaultval("");
     ap.arg("--val-scenes LIST").dest("val_scenes").help("Scene ids held out for validation, e.g. 1012-1015").defaultval("");
+    ap.arg("--grey-scenes LIST").dest("grey_scenes").help("Scene ids whose target is made achromatic (R = G = B = Y of the reference): the dataset's grey scenes; \"\" for none").defaultval("2000-2999");
     ap.arg("--net NAME").help("srd, balanced, or a JSON file with a network description").defaultval("srd");
     ap.arg("--features LIST").help("Input features").defaultval("color,albedo,normal,depth");
     ap.arg("--transfer NAME").help("pu, log or linear").defaultval("pu");
@@ -153,6 +154,7 @@ int run(int argc, const char** argv)
     DatasetOptions dopt;
     dopt.dir = data;
     dopt.val_scenes = ap["val_scenes"].get();
+    dopt.grey_scenes = ap["grey_scenes"].get();
     dopt.features = initial.features();
     dopt.seed = seed;
     std::printf("specden-train: reading %s\n", data.c_str());
@@ -160,8 +162,8 @@ int run(int argc, const char** argv)
     Dataset dataset(dopt);
     if (to.crop > dataset.min_size())
         SPECDEN_ERROR("crop ", to.crop, " is larger than the smallest training image (", dataset.min_size(), " px)");
-    std::printf("specden-train: %zu training scenes (%zu images), %zu validation images; network %s on %s, loss %s\n",
-                dataset.scene_count(), dataset.image_count(), dataset.validation_cases().size(),
+    std::printf("specden-train: %zu training scenes (%zu grey, target R = G = B = Y) (%zu images), %zu validation images; network %s on %s, loss %s\n",
+                dataset.scene_count(), dataset.grey_scene_count(), dataset.image_count(), dataset.validation_cases().size(),
                 initial.net().name.c_str(), initial.features().to_string().c_str(),
                 core::train::name_of(to.loss.kind));
 
@@ -217,10 +219,10 @@ int run(int argc, const char** argv)
 
     char provenance[1024];
     std::snprintf(provenance, sizeof provenance,
-                  "specden-train: dataset %s (%zu scenes, validation %s); loss %s; %s; %lld steps, batch %d, "
+                  "specden-train: dataset %s (%zu scenes, %zu with achromatic targets, validation %s); loss %s; %s; %lld steps, batch %d, "
                   "crop %d, lr %.3g, warm-up %lld, seed %u; this run %.0f s at %.1f samples/s; final training "
                   "loss %.5f; validation PSNR %.3f dB, SSIM %.4f over %d images",
-                  fs::path(data).filename().string().c_str(), dataset.scene_count(),
+                  fs::path(data).filename().string().c_str(), dataset.scene_count(), dataset.grey_scene_count(),
                   dopt.val_scenes.empty() ? "none" : dopt.val_scenes.c_str(), core::train::name_of(to.loss.kind),
                   core::name_of(trainer.dtype()),
                   (long long)steps, to.batch, to.crop, to.adam.learning_rate, (long long)to.adam.warmup_steps, seed,

@@ -11,6 +11,20 @@
 
 namespace specden {
 
+namespace {
+
+/// R = G = B = the Rec.709 luminance of each pixel: the exact answer of a scene
+/// whose spectra are all flat, where the reference's remaining spread is noise.
+void make_achromatic(std::vector<float>& rgb)
+{
+    for (size_t i = 0; i + 2 < rgb.size(); i += 3) {
+        const float y = 0.2126f * rgb[i] + 0.7152f * rgb[i + 1] + 0.0722f * rgb[i + 2];
+        rgb[i] = rgb[i + 1] = rgb[i + 2] = y;
+    }
+}
+
+}  // namespace
+
 Dataset::Dataset(const DatasetOptions& options) : m_options(options)
 {
     const std::vector<EvalCase> all = find_eval_cases(options.dir, "");
@@ -31,6 +45,8 @@ Dataset::Dataset(const DatasetOptions& options) : m_options(options)
         if (!refs.count(c.ref_path)) {
             OIIO::ImageBuf ref(c.ref_path);
             Prepared r = prepare_denoise(ref, options.channels, core::Features{}, {});
+            if (!options.grey_scenes.empty() && scene_selected(c.scene, options.grey_scenes))
+                make_achromatic(r.color);
             m_references.push_back(std::make_unique<std::vector<float>>(std::move(r.color)));
             refs[c.ref_path] = m_references.back().get();
             // Exposure normalised from the reference, as the issue asks; inference
@@ -64,6 +80,10 @@ Dataset::Dataset(const DatasetOptions& options) : m_options(options)
     for (const auto& i : m_images) scenes.push_back(i.scene);
     std::sort(scenes.begin(), scenes.end());
     m_scene_count = size_t(std::unique(scenes.begin(), scenes.end()) - scenes.begin());
+    scenes.resize(m_scene_count);
+    m_grey_scene_count = size_t(std::count_if(scenes.begin(), scenes.end(), [&](const std::string& s) {
+        return !options.grey_scenes.empty() && scene_selected(s, options.grey_scenes);
+    }));
 }
 
 int Dataset::min_size() const

@@ -15,6 +15,10 @@ struct DatasetOptions {
     std::string dir;
     /// Scene ids and ranges held out for validation ("1012-1015"); never trained on.
     std::string val_scenes;
+    /// Scene ids whose exact answer is achromatic (the dataset's grey scenes, whose
+    /// every spectrum is flat and every light D65): their target is R = G = B = Y of
+    /// the reference, which has no colour noise at all, instead of the reference.
+    std::string grey_scenes;
     core::Features features = core::Features::all();
     /// Channel names overriding discovery (pbrt-v4's names are found by default).
     Aux channels;
@@ -38,6 +42,7 @@ public:
 
     const std::vector<EvalCase>& validation_cases() const { return m_val; }
     size_t scene_count() const { return m_scene_count; }
+    size_t grey_scene_count() const { return m_grey_scene_count; }
     size_t image_count() const { return m_images.size(); }
     int min_size() const;
 
@@ -51,7 +56,7 @@ private:
     std::vector<EvalCase> m_val;
     std::vector<std::unique_ptr<std::vector<float>>> m_references;
     std::vector<SceneImage> m_images;
-    size_t m_scene_count = 0;
+    size_t m_scene_count = 0, m_grey_scene_count = 0;
 };
 
 }  // namespace specden
