@@ -13,7 +13,7 @@ target_compile_definitions(specden PRIVATE
   SPECDEN_SOURCE_MODELS_DIR="${SPECDEN_SOURCE_MODELS_DIR}")
 target_compile_options(specden PRIVATE -Wall -Wextra)
 
-add_executable(specden_cli cli/main.cpp cli/chain.cpp cli/eval_command.cpp)
+add_executable(specden_cli cli/main.cpp cli/chain.cpp cli/frames.cpp cli/eval_command.cpp)
 set_target_properties(specden_cli PROPERTIES OUTPUT_NAME specden)
 target_include_directories(specden_cli PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(specden_cli PRIVATE specden specden_ocio specden_core OpenImageIO::OpenImageIO)

@@ -7,6 +7,7 @@ add_executable(specden_tests
   reference/naive.cpp
   arena_planner_test.cpp
   dataset_test.cpp
+  sequence_test.cpp
   denoise_test.cpp
   metrics_test.cpp
   model_regression_test.cpp
@@ -18,6 +19,7 @@ add_executable(specden_tests
   transfer_test.cpp
   weights_test.cpp
   ${PROJECT_SOURCE_DIR}/plugin/cli/chain.cpp
+  ${PROJECT_SOURCE_DIR}/plugin/cli/frames.cpp
   ${PROJECT_SOURCE_DIR}/plugin/cli/eval_command.cpp)
 target_include_directories(specden_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
 target_link_libraries(specden_tests PRIVATE specden specden_core specden_ocio doctest::doctest)

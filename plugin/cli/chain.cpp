@@ -2,6 +2,7 @@
 #include "chain.h"
 
 #include "core/error.h"
+#include "plugin/cli/frames.h"
 #include "plugin/prepare.h"
 #include "plugin/eval.h"
 #include "specden/denoise.h"
@@ -10,6 +11,7 @@
 #include <OpenImageIO/strutil.h>
 #include <OpenImageIO/sysutil.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
@@ -26,9 +28,18 @@ struct Modifier {
     std::string name, type, default_value, help;
 };
 
-using Modifiers = std::map<std::string, std::string>;
+
+/// What lives for a whole run, across the frames of a sequence: the loaded
+/// networks (one Denoiser per distinct --denoise setting) and the progress line.
+struct Session {
+    std::map<std::string, std::unique_ptr<Denoiser>> denoisers;
+    bool progress_shown = false;
+    std::string frame_label;  // "frame 12 (3/10)" while a sequence runs
+    RunStats stats;
+};
 
 struct State {
+    Session* session = nullptr;
     std::vector<OIIO::ImageBuf> stack;
     std::vector<std::string> inputs;  // canonical paths of files read
     Aux aux;
@@ -42,6 +53,8 @@ struct Command {
     std::string name;
     int nargs;
     std::string args_help, help;
+    /// Its arguments are file names, so frame patterns in them are expanded.
+    bool file_args;
     std::vector<Modifier> modifiers;
     std::function<void(State&, const std::vector<std::string>&, const Modifiers&)> run;
 };
@@ -144,18 +157,30 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     if (m.count("exposure")) opt.exposure = to_float("--denoise", "exposure", m.at("exposure"));
     if (m.count("maxmem")) opt.max_memory_mb = to_int("--denoise", "maxmem", m.at("maxmem"));
     if (m.count("tile")) opt.tile = to_int("--denoise", "tile", m.at("tile"));
-    // Progress per tile on a terminal only; logs and pipes stay quiet.
-    bool progress_shown = false;
-    if (isatty(2))
-        opt.progress = [&](const char* net, int done, int total) {
-            std::fprintf(stderr, "\rspecden: %s tile %d/%d", net, done, total);
-            progress_shown = true;
-        };
+    // One Denoiser per distinct setting, kept for the following frames of a
+    // sequence: the models are read and the networks built once per run.
+    std::string key;
+    for (const auto& [k, v] : m) key += k + "=" + v + ":";
+    key += std::to_string(s.max_memory_mb) + ":" + std::to_string(s.tile);
+    Session& session = *s.session;
+    std::unique_ptr<Denoiser>& denoiser = session.denoisers[key];
+    if (!denoiser) {
+        // Progress per tile on a terminal only; logs and pipes stay quiet.
+        if (isatty(2))
+            opt.progress = [&session](const char* net, int done, int total) {
+                std::fprintf(stderr, "\rspecden: %s%s tile %d/%d   ", session.frame_label.c_str(), net, done, total);
+                session.progress_shown = true;
+            };
+        denoiser = std::make_unique<Denoiser>(opt);
+        ++session.stats.denoisers_loaded;
+    }
     Report report;
     OIIO::ImageBuf out;
-    const bool ok = denoise(out, color, s.aux, opt, {}, s.threads, &report);
-    if (progress_shown)
+    const bool ok = denoiser->run(out, color, s.aux, {}, s.threads, &report);
+    if (session.progress_shown && session.frame_label.empty()) {
         std::fprintf(stderr, "\n");
+        session.progress_shown = false;
+    }
     if (!ok)
         SPECDEN_ERROR("--denoise: ", out.geterror());
     if (s.info)
@@ -177,15 +202,15 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
 const std::vector<Command>& commands()
 {
     static const std::vector<Command> table = {
-        {"--albedo", 1, "FILE", "Albedo image for the next --denoise", {},
+        {"--albedo", 1, "FILE", "Albedo image for the next --denoise", true, {},
          [](State& s, const auto& a, const auto&) { s.aux.albedo = read_image(s, a[0]); }},
-        {"--normal", 1, "FILE", "Normal image for the next --denoise", {},
+        {"--normal", 1, "FILE", "Normal image for the next --denoise", true, {},
          [](State& s, const auto& a, const auto&) { s.aux.normal = read_image(s, a[0]); }},
-        {"--depth", 1, "FILE", "Depth image for the next --denoise", {},
+        {"--depth", 1, "FILE", "Depth image for the next --denoise", true, {},
          [](State& s, const auto& a, const auto&) { s.aux.depth = read_image(s, a[0]); }},
-        {"--luma", 1, "FILE", "Luminance source for the next --denoise:mode=external-luma", {},
+        {"--luma", 1, "FILE", "Luminance source for the next --denoise:mode=external-luma", true, {},
          [](State& s, const auto& a, const auto&) { s.aux.luma = read_image(s, a[0]); }},
-        {"--denoise", 0, "", "Denoise the top image (AOVs found in it unless given)",
+        {"--denoise", 0, "", "Denoise the top image (AOVs found in it unless given)", false,
          {{"mode", "name", "merged", "merged (the paper's), srd, mc, keep-luma, external-luma (needs --luma) or single (needs :singlemodel=)"},
           {"model", "path", "models/srd.safetensors", "SRd weights file"},
           {"mcmodel", "path", "models/mc.safetensors", "secondary denoiser weights file"},
@@ -203,11 +228,11 @@ const std::vector<Command>& commands()
           {"normalch", "names", "discovered", "normal channels, e.g. N.X,N.Y,N.Z"},
           {"depthch", "name", "discovered", "depth channel, e.g. P.Z"}},
          denoise_command},
-        {"-o", 1, "FILE", "Write the top image (temporary file, then rename)",
+        {"-o", 1, "FILE", "Write the top image (temporary file, then rename)", true,
          {{"datatype", "type", "input's", "pixel type: half, float, ..."},
           {"compression", "name", "input's", "e.g. zip, piz, dwaa, none"}},
          write_image},
-        {"--eval", 1, "REF", "Print MSE, PSNR, SSIM, L/C MSE and relMSE of the top image against REF",
+        {"--eval", 1, "REF", "Print MSE, PSNR, SSIM, L/C MSE and relMSE of the top image against REF", true,
          {{"format", "md|csv|json", "md", "table format"}, {"ocio", "path", "$OCIO, else specden's", "OCIO config"}},
          [](State& s, const auto& a, const auto& m) {
              if (s.stack.empty())
@@ -218,18 +243,31 @@ const std::vector<Command>& commands()
              std::fputs(format_eval({{"against " + a[0], 1, {row}}}, m.count("format") ? m.at("format") : "md").c_str(),
                         stdout);
          }},
-        {"--threads", 1, "N", "Threads (0 = all cores)", {},
+        {"--threads", 1, "N", "Threads (0 = all cores)", false, {},
          [](State& s, const auto& a, const auto&) { s.threads = to_int("--threads", "N", a[0]); }},
-        {"--maxmem", 1, "MiB", "Default memory cap for --denoise", {},
+        {"--maxmem", 1, "MiB", "Default memory cap for --denoise", false, {},
          [](State& s, const auto& a, const auto&) { s.max_memory_mb = to_int("--maxmem", "MiB", a[0]); }},
-        {"--tile", 1, "PX", "Default tile size for --denoise", {},
+        {"--tile", 1, "PX", "Default tile size for --denoise", false, {},
          [](State& s, const auto& a, const auto&) { s.tile = to_int("--tile", "PX", a[0]); }},
-        {"--info", 0, "", "Print what each --denoise did (precision, tiles, kernels)", {},
+        {"--info", 0, "", "Print what each --denoise did (precision, tiles, kernels)", false, {},
          [](State& s, const auto&, const auto&) { s.info = true; }},
-        {"--inplace", 0, "", "Allow -o to overwrite an input file", {},
+        {"--inplace", 0, "", "Allow -o to overwrite an input file", false, {},
          [](State& s, const auto&, const auto&) { s.inplace = true; }},
+        // Sequence options apply to the whole chain wherever they stand; parse_chain
+        // takes them out, so they never run as steps.
+        {"--frames", 1, "SPEC", "Frames for # (4 digits), @ (1 digit) or %0Nd in file names: 1-100, 1-100x2, 3,7,9",
+         false, {}, nullptr},
+        {"--skip-existing", 0, "", "In a sequence, skip frames whose outputs all exist (resumable farm jobs)", false,
+         {}, nullptr},
     };
     return table;
+}
+
+const Command* find_command(const std::string& name)
+{
+    for (const auto& c : commands())
+        if (c.name == name) return &c;
+    return nullptr;
 }
 
 Modifiers parse_modifiers(const Command& cmd, const std::string& text)
@@ -276,21 +314,17 @@ std::string help_text()
     return s;
 }
 
-int run_chain(const std::vector<std::string>& args)
+Chain parse_chain(const std::vector<std::string>& args)
 {
-    if (args.empty()) {
-        std::fputs(help_text().c_str(), stderr);
-        return 2;
-    }
-    State s;
+    Chain chain;
     for (size_t i = 0; i < args.size(); ++i) {
         const std::string& a = args[i];
         if (a == "-h" || a == "--help") {
-            std::fputs(help_text().c_str(), stdout);
-            return 0;
+            chain.help = true;
+            return chain;
         }
         if (a.size() < 2 || a[0] != '-') {
-            s.stack.push_back(read_image(s, a));
+            chain.steps.push_back({"", {a}, {}});
             continue;
         }
         const auto colon = a.find(':');
@@ -301,16 +335,186 @@ int run_chain(const std::vector<std::string>& args)
                 cmd = &c;
         if (!cmd)
             SPECDEN_ERROR("unknown command \"", name, "\" (see specden --help)");
-        const Modifiers mods =
-            parse_modifiers(*cmd, colon == std::string::npos ? "" : a.substr(colon + 1));
-        if (i + size_t(cmd->nargs) >= args.size() && cmd->nargs > 0)
+        Step step{cmd->name, {}, parse_modifiers(*cmd, colon == std::string::npos ? "" : a.substr(colon + 1))};
+        if (cmd->nargs > 0 && i + size_t(cmd->nargs) >= args.size())
             SPECDEN_ERROR(cmd->name, ": needs ", cmd->nargs, " argument(s): ", cmd->args_help);
-        std::vector<std::string> cargs(args.begin() + long(i) + 1,
-                                       args.begin() + long(i) + 1 + cmd->nargs);
+        step.args.assign(args.begin() + long(i) + 1, args.begin() + long(i) + 1 + cmd->nargs);
         i += size_t(cmd->nargs);
-        cmd->run(s, cargs, mods);
+        if (cmd->name == "--frames") {
+            chain.frames = parse_frame_list(step.args[0]);
+            chain.frames_spec = step.args[0];
+        } else if (cmd->name == "--skip-existing") {
+            chain.skip_existing = true;
+        } else {
+            chain.steps.push_back(std::move(step));
+        }
     }
-    return 0;
+    // Each file name with a frame pattern, checked now so that a bad one fails
+    // before any frame runs.
+    for (const Step& step : chain.steps) {
+        const Command* cmd = find_command(step.command);
+        if (cmd && !cmd->file_args) continue;
+        for (const std::string& name : step.args) {
+            FramePattern pattern;
+            if (parse_frame_pattern(name, pattern)) {
+                chain.sequence = true;
+                if (chain.frames.empty() && !pattern.framespec.empty()) {
+                    chain.frames = parse_frame_list(pattern.framespec);
+                    chain.frames_spec = pattern.framespec;
+                }
+            }
+        }
+    }
+    if (!chain.sequence && !chain.frames.empty())
+        SPECDEN_ERROR("--frames ", chain.frames_spec, ": no file name has a frame number (#, @ or %0Nd)");
+    if (!chain.sequence && chain.skip_existing)
+        SPECDEN_ERROR("--skip-existing: only for sequences (a file name with #, @ or %0Nd)");
+    return chain;
+}
+
+namespace {
+
+/// The chain's steps with every frame pattern replaced by `frame`.
+std::vector<Step> steps_for_frame(const Chain& chain, int frame)
+{
+    std::vector<Step> steps = chain.steps;
+    for (Step& step : steps) {
+        const Command* cmd = find_command(step.command);
+        if (cmd && !cmd->file_args) continue;
+        for (std::string& name : step.args) {
+            FramePattern pattern;
+            if (parse_frame_pattern(name, pattern))
+                name = frame_file_name(pattern, frame);
+        }
+    }
+    return steps;
+}
+
+void run_steps(Session& session, const std::vector<Step>& steps)
+{
+    State s;
+    s.session = &session;
+    for (const Step& step : steps) {
+        if (step.command.empty())
+            s.stack.push_back(read_image(s, step.args[0]));
+        else
+            find_command(step.command)->run(s, step.args, step.modifiers);
+    }
+}
+
+std::vector<std::string> outputs_of(const std::vector<Step>& steps)
+{
+    std::vector<std::string> out;
+    for (const Step& step : steps)
+        if (step.command == "-o") out.push_back(step.args[0]);
+    return out;
+}
+
+std::string clock_time(double seconds)
+{
+    const long t = long(seconds + 0.5);
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+    return buf;
+}
+
+/// Every frame in turn with one Session, so models load once. A failing frame is
+/// reported with its name and the others still run; the status says if any failed.
+int run_sequence(const Chain& chain, Session& session)
+{
+    std::vector<int> frames = chain.frames;
+    if (frames.empty()) {
+        // No --frames: the frames of the first input pattern that exist on disk.
+        for (const Step& step : chain.steps) {
+            FramePattern pattern;
+            if (step.command.empty() && parse_frame_pattern(step.args[0], pattern)) {
+                frames = existing_frames(pattern);
+                if (frames.empty())
+                    SPECDEN_ERROR(step.args[0], ": no files match (give --frames to name the frames)");
+                break;
+            }
+        }
+        if (frames.empty())
+            SPECDEN_ERROR("a frame pattern names only outputs: give --frames");
+    }
+    if (frames.size() > 1)
+        for (const std::string& out : outputs_of(chain.steps)) {
+            FramePattern pattern;
+            if (!parse_frame_pattern(out, pattern))
+                SPECDEN_ERROR("-o ", out, ": every frame would overwrite it; give the output a frame number (#, @ or %0Nd)");
+        }
+    const bool terminal = isatty(2);
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<int> failed;
+    int done = 0, skipped = 0;
+    for (size_t i = 0; i < frames.size(); ++i) {
+        const int frame = frames[i];
+        const std::vector<Step> steps = steps_for_frame(chain, frame);
+        const std::vector<std::string> outputs = outputs_of(steps);
+        if (chain.skip_existing && !outputs.empty() &&
+            std::all_of(outputs.begin(), outputs.end(), [](const std::string& o) { return fs::exists(o); })) {
+            ++skipped;
+            std::printf("specden: frame %d: skipped, %s exists\n", frame, outputs.back().c_str());
+            continue;
+        }
+        char label[64];
+        std::snprintf(label, sizeof label, "frame %d (%zu/%zu) ", frame, i + 1, frames.size());
+        session.frame_label = terminal ? label : "";
+        try {
+            run_steps(session, steps);
+            ++done;
+        } catch (const std::exception& e) {
+            if (session.progress_shown) std::fprintf(stderr, "\n");
+            session.progress_shown = false;
+            std::fprintf(stderr, "specden: error: frame %d: %s\n", frame, e.what());
+            failed.push_back(frame);
+        }
+        if (terminal) {
+            // Frames done so far set the ETA; skipped frames cost nothing.
+            const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            const size_t ran = size_t(done) + failed.size();
+            const double eta = ran ? elapsed / double(ran) * double(frames.size() - i - 1) : 0.0;
+            std::fprintf(stderr, "\rspecden: %zu/%zu frames, %s elapsed, ETA %s                    \n", i + 1,
+                         frames.size(), clock_time(elapsed).c_str(), clock_time(eta).c_str());
+            session.progress_shown = false;
+        }
+    }
+    session.frame_label.clear();
+    session.stats.frames_written = done;
+    session.stats.frames_skipped = skipped;
+    session.stats.frames_failed = int(failed.size());
+    std::printf("specden: %d frames written, %d skipped, %zu failed\n", done, skipped, failed.size());
+    if (failed.empty())
+        return 0;
+    std::string list;
+    for (int f : failed) list += (list.empty() ? "" : ", ") + std::to_string(f);
+    std::fprintf(stderr, "specden: error: %zu of %zu frames failed: %s\n", failed.size(), frames.size(), list.c_str());
+    return 1;
+}
+
+}  // namespace
+
+int run_chain(const std::vector<std::string>& args, RunStats* stats)
+{
+    if (args.empty()) {
+        std::fputs(help_text().c_str(), stderr);
+        return 2;
+    }
+    const Chain chain = parse_chain(args);
+    if (chain.help) {
+        std::fputs(help_text().c_str(), stdout);
+        return 0;
+    }
+    Session session;
+    int status = 0;
+    if (chain.sequence) {
+        status = run_sequence(chain, session);
+    } else {
+        run_steps(session, chain.steps);
+        session.stats.frames_written = 1;
+    }
+    if (stats) *stats = session.stats;
+    return status;
 }
 
 }  // namespace specden::cli
