@@ -15,6 +15,13 @@ public:
     using std::runtime_error::runtime_error;
 };
 
+/// A run stopped because its progress callback asked it to (the user cancelled).
+/// The caller's output is left as it was.
+class Cancelled : public Error {
+public:
+    Cancelled() : Error("cancelled") {}
+};
+
 namespace detail {
 template <typename... Args>
 std::string concat(const Args&... args)

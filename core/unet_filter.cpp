@@ -80,7 +80,8 @@ TilePlan UNetFilter::plan(int width, int height)
     return plan_tiles(width, height, tw, th, m_overlap_px, align);
 }
 
-FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, int nthreads)
+FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, int nthreads,
+                                 const TileProgress& progress)
 {
     ThreadCountGuard threads(nthreads);
     const int width = in.color.width, height = in.color.height;
@@ -131,8 +132,9 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
         net.input().set_tile(t.src_x, t.src_y);
         net.output().set_tile(t.src_x, t.src_y, t.core);
         net.execute();
-        if (m_options.progress)
-            m_options.progress(int(i + 1), int(tiles.tiles.size()));
+        const TileProgress& report = progress ? progress : m_options.progress;
+        if (report && !report(int(i + 1), int(tiles.tiles.size())))
+            throw Cancelled();
     }
     if (!staging.empty())
         for (int y = 0; y < height; ++y)

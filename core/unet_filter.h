@@ -15,6 +15,9 @@
 
 namespace specden::core {
 
+/// Told (tiles done, tiles in all) after each tile; returning false cancels the run.
+using TileProgress = std::function<bool(int, int)>;
+
 struct FilterOptions {
     Precision precision = Precision::Auto;
     /// Multiplies colour before the transfer function; 0 means automatic (from colour).
@@ -25,8 +28,8 @@ struct FilterOptions {
     /// Forces a square tile of this many pixels (rounded up to the alignment); 0 = auto.
     int tile_px = 0;
     bool debug_guards = false;  ///< NaN-filled arena with guard bytes (tests)
-    /// Called after each tile with (tiles done, tiles in all); long runs show it.
-    std::function<void(int, int)> progress;
+    /// Called after each tile; long runs show it, and it may cancel them.
+    TileProgress progress;
 };
 
 struct FilterReport {
@@ -58,8 +61,10 @@ public:
 
     /// Denoises `in` into RGB of `out` (same size; may alias the colour input).
     /// The network for a tile size is built once and kept for the next frame.
-    /// `nthreads` 0 uses all cores.
-    FilterReport execute(const InputImages& in, const ImageView& out, int nthreads = 0);
+    /// `nthreads` 0 uses all cores. `progress`, when given, replaces the options' one
+    /// for this call; when it returns false, execute throws specden::Cancelled.
+    FilterReport execute(const InputImages& in, const ImageView& out, int nthreads = 0,
+                         const TileProgress& progress = {});
 
     /// The tiling this filter would use for an image, without running it.
     TilePlan plan(int width, int height);

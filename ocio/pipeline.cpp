@@ -45,18 +45,12 @@ std::string PipelineReport::summary() const
 }
 
 Pipeline::Pipeline(PipelineModels models, const PipelineOptions& options)
-    : m_config(options.ocio_config), m_yuv(m_config, options.working_space, options.yuv_space)
+    : m_progress(options.progress), m_config(options.ocio_config),
+      m_yuv(m_config, options.working_space, options.yuv_space)
 {
-    auto filter_options = [&](const char* name) {
-        core::FilterOptions f = options.filter;
-        if (options.progress)
-            f.progress = [report = options.progress, name](int done, int total) { report(name, done, total); };
-        return f;
-    };
-    if (models.srd) m_srd = std::make_unique<core::UNetFilter>(std::move(*models.srd), filter_options("srd"));
-    if (models.mc) m_mc = std::make_unique<core::UNetFilter>(std::move(*models.mc), filter_options("mc"));
-    if (models.single)
-        m_single = std::make_unique<core::UNetFilter>(std::move(*models.single), filter_options("single"));
+    if (models.srd) m_srd = std::make_unique<core::UNetFilter>(std::move(*models.srd), options.filter);
+    if (models.mc) m_mc = std::make_unique<core::UNetFilter>(std::move(*models.mc), options.filter);
+    if (models.single) m_single = std::make_unique<core::UNetFilter>(std::move(*models.single), options.filter);
 }
 
 core::Features Pipeline::features() const
@@ -80,26 +74,37 @@ core::UNetFilter& Pipeline::require(std::unique_ptr<core::UNetFilter>& f, const 
     return *f;
 }
 
+core::FilterReport Pipeline::execute(std::unique_ptr<core::UNetFilter>& f, const char* name, Mode mode,
+                                     const core::InputImages& in, const core::ImageView& dst, int nthreads,
+                                     const Progress& progress)
+{
+    const Progress& report = progress ? progress : m_progress;
+    core::TileProgress tiles;
+    if (report)
+        tiles = [&report, name](int done, int total) { return report(name, done, total); };
+    return require(f, name, mode).execute(in, dst, nthreads, tiles);
+}
+
 PipelineReport Pipeline::run(Mode mode, const core::InputImages& in, const core::ImageView& dst,
-                             const core::ImageView& external_luma, int nthreads)
+                             const core::ImageView& external_luma, int nthreads, const Progress& progress)
 {
     PipelineReport r;
     if (mode == Mode::MC) {
-        r.mc = require(m_mc, "mc", mode).execute(in, dst, nthreads);
+        r.mc = execute(m_mc, "mc", mode, in, dst, nthreads, progress);
         return r;
     }
     if (mode == Mode::Single) {
-        r.single = require(m_single, "single", mode).execute(in, dst, nthreads);
+        r.single = execute(m_single, "single", mode, in, dst, nthreads, progress);
         return r;
     }
     if (mode == Mode::ExternalLuma && external_luma.empty())
         SPECDEN_ERROR("mode external-luma needs a luminance image");
-    r.srd = require(m_srd, "srd", mode).execute(in, dst, nthreads);
+    r.srd = execute(m_srd, "srd", mode, in, dst, nthreads, progress);
     switch (mode) {
     case Mode::Merged: {
         std::vector<float> luma(size_t(dst.width) * dst.height * 3);
         const auto luma_view = core::ImageView::packed(luma.data(), dst.width, dst.height, 3);
-        r.mc = require(m_mc, "mc", mode).execute(in, luma_view, nthreads);
+        r.mc = execute(m_mc, "mc", mode, in, luma_view, nthreads, progress);
         r.merge_fallbacks = merge_luma(m_yuv, dst, luma_view);
         break;
     }
@@ -114,8 +119,8 @@ PipelineReport Pipeline::run_networks(const core::InputImages& in, const core::I
                                       const core::ImageView& mc_dst, int nthreads)
 {
     PipelineReport r;
-    r.srd = require(m_srd, "srd", Mode::SRd).execute(in, srd_dst, nthreads);
-    r.mc = require(m_mc, "mc", Mode::MC).execute(in, mc_dst, nthreads);
+    r.srd = execute(m_srd, "srd", Mode::SRd, in, srd_dst, nthreads, {});
+    r.mc = execute(m_mc, "mc", Mode::MC, in, mc_dst, nthreads, {});
     return r;
 }
 

@@ -27,10 +27,13 @@ bool needs_srd(Mode m);
 bool needs_mc(Mode m);
 bool needs_single(Mode m);
 
+/// Told the network's name ("srd", "mc", "single"), tiles done and tiles in all,
+/// after each tile; returning false cancels the run (specden::Cancelled).
+using Progress = std::function<bool(const char*, int, int)>;
+
 struct PipelineOptions {
     core::FilterOptions filter;
-    /// Called after each tile with the network's name ("srd", "mc"), done, total.
-    std::function<void(const char*, int, int)> progress;
+    Progress progress;  ///< default for runs that give none
     std::string ocio_config;  ///< empty: $OCIO, else specden's shipped config
     std::string working_space = "lin_rec709";
     std::string yuv_space = "yxy_bt709";
@@ -53,8 +56,10 @@ public:
     Pipeline(PipelineModels models, const PipelineOptions& options);
 
     /// Writes the result of `mode` into RGB of `dst`. Each network runs once.
+    /// `progress` replaces the options' one for this run.
     PipelineReport run(Mode mode, const core::InputImages& in, const core::ImageView& dst,
-                       const core::ImageView& external_luma = {}, int nthreads = 0);
+                       const core::ImageView& external_luma = {}, int nthreads = 0,
+                       const Progress& progress = {});
     /// Runs both networks once, for evaluation, which builds every merge from them.
     PipelineReport run_networks(const core::InputImages& in, const core::ImageView& srd_dst,
                                 const core::ImageView& mc_dst, int nthreads = 0);
@@ -70,6 +75,12 @@ public:
 private:
     core::UNetFilter& require(std::unique_ptr<core::UNetFilter>& f, const char* what, Mode mode);
 
+    /// Runs one network with `progress` told its name.
+    core::FilterReport execute(std::unique_ptr<core::UNetFilter>& f, const char* name, Mode mode,
+                               const core::InputImages& in, const core::ImageView& dst, int nthreads,
+                               const Progress& progress);
+
+    Progress m_progress;
     ColorConfig m_config;
     YuvTransform m_yuv;
     std::unique_ptr<core::UNetFilter> m_srd, m_mc, m_single;

@@ -8,6 +8,7 @@
 #include <OpenImageIO/imagebufalgo.h>
 
 #include <cmath>
+#include <mutex>
 #include <cstdlib>
 #include <fstream>
 
@@ -45,6 +46,7 @@ struct Denoiser::Impl {
     std::unique_ptr<ocio::Pipeline> pipeline;
     core::Features features;  // union of what the loaded models take
     std::string error;
+    std::mutex running;  // one run at a time: the networks' arenas are reused
 };
 
 Denoiser::Denoiser(const Options& opt) : m_impl(std::make_unique<Impl>())
@@ -69,6 +71,13 @@ const std::string& Denoiser::error() const { return m_impl->error; }
 bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& aux, OIIO::ROI roi,
                    int nthreads, Report* report)
 {
+    return run(dst, color, aux, roi, nthreads, report, {});
+}
+
+bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& aux, OIIO::ROI roi,
+                   int nthreads, Report* report, const Progress& progress)
+{
+    std::lock_guard<std::mutex> lock(m_impl->running);
     if (!ok()) {
         dst.errorfmt("{}", m_impl->error);
         return false;
@@ -80,7 +89,7 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         const int w = p.roi.width(), h = p.roi.height();
         std::vector<float> out(size_t(w) * h * 3);
         ocio::PipelineReport r = m_impl->pipeline->run(
-            mode, p.images(), core::ImageView::packed(out.data(), w, h, 3), p.luma_view(), nthreads);
+            mode, p.images(), core::ImageView::packed(out.data(), w, h, 3), p.luma_view(), nthreads, progress);
         OIIO::ImageBuf result = image_with_rgb(color, p, out, m_impl->opt.layer);
         if (report) {
             std::string s = std::string("mode ") + ocio::name_of(mode);

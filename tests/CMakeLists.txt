@@ -13,6 +13,7 @@ add_executable(specden_tests
   model_regression_test.cpp
   network_test.cpp
   ocio_test.cpp
+  threads_test.cpp
   tiling_test.cpp
   train_test.cpp
   ops_test.cpp

@@ -162,7 +162,10 @@ TEST_CASE("tiling: tiled output equals untiled output, seams included")
     core::FilterOptions tiled_opt = whole;
     tiled_opt.tile_px = 64;
     std::vector<std::pair<int, int>> progress;
-    tiled_opt.progress = [&](int done, int total) { progress.emplace_back(done, total); };
+    tiled_opt.progress = [&](int done, int total) {
+        progress.emplace_back(done, total);
+        return true;
+    };
     std::vector<float> tiled = run_filter(model, s, tiled_opt, &tiled_report);
     REQUIRE(untiled_report.tile_count == 1);
     REQUIRE(tiled_report.tile_count > 4);

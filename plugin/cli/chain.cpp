@@ -170,6 +170,7 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
             opt.progress = [&session](const char* net, int done, int total) {
                 std::fprintf(stderr, "\rspecden: %s%s tile %d/%d   ", session.frame_label.c_str(), net, done, total);
                 session.progress_shown = true;
+                return true;
             };
         denoiser = std::make_unique<Denoiser>(opt);
         ++session.stats.denoisers_loaded;

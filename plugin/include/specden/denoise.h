@@ -30,6 +30,12 @@ struct Aux {
     std::string color_channels, albedo_channels, normal_channels, depth_channels, luma_channels;
 };
 
+/// Told the network running ("srd", "mc", "single"), tiles done and tiles in all,
+/// after each tile. Returning false cancels the run, as Open Image Denoise's progress
+/// monitor does: the call then fails with the error "cancelled" and `dst` is left
+/// as it was.
+using Progress = std::function<bool(const char* network, int done, int total)>;
+
 struct Options {
     /// "merged" (default: SRd colour + secondary denoiser luminance, the paper's
     /// pipeline), "single" (an all-in-one network alone, from single_model; none is
@@ -60,8 +66,8 @@ struct Options {
     /// Empty: the result replaces R, G, B. Otherwise it is added as the channels
     /// "<layer>.R", "<layer>.G", "<layer>.B" and the input's RGB is kept.
     std::string layer;
-    /// Called after each tile with the network ("srd", "mc"), tiles done and total.
-    std::function<void(const char*, int, int)> progress;
+    /// Progress and cancellation for every run (see Progress).
+    Progress progress;
 };
 
 /// What a run did: precision, tiling, kernels, non-finite inputs. One paragraph.
@@ -82,7 +88,13 @@ OIIO::ImageBuf denoise(const OIIO::ImageBuf& color, const Aux& aux = {}, const O
 /// location, then the source tree. Returns the first that exists, else the install path.
 std::string shipped_model_path(const std::string& name);
 
-/// Loads a model once and denoises many frames, for hosts that run per frame.
+/// Loads the models once and denoises many frames, for hosts that run per frame
+/// and for sequences: the networks built for a frame size are kept for the next.
+///
+/// Threads: Denoisers are independent, so two on two threads run in parallel and
+/// give the results they give one after the other. One Denoiser shared by several
+/// threads is safe too: its runs are serialised (each waits for the one before),
+/// with the same results as sequential calls.
 class Denoiser {
 public:
     explicit Denoiser(const Options& opt = {});
@@ -95,6 +107,9 @@ public:
     const std::string& error() const;
     bool run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& aux = {},
              OIIO::ROI roi = {}, int nthreads = 0, Report* report = nullptr);
+    /// As above, with `progress` in place of Options::progress for this run.
+    bool run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& aux, OIIO::ROI roi,
+             int nthreads, Report* report, const Progress& progress);
 
 private:
     struct Impl;
