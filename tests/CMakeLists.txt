@@ -49,3 +49,5 @@ add_test(NAME "train: specden-train exports, fine-tunes with --init and records 
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_cli_test.sh $<TARGET_FILE:specden-train> ${CMAKE_CURRENT_SOURCE_DIR}/data)
 add_test(NAME "figures: the README's crops are what the shipped models make"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/figures_test.sh $<TARGET_FILE:specden_cli> ${PROJECT_SOURCE_DIR})
+add_test(NAME "command: unreadable inputs and unwritable folders fail clearly, as an unprivileged user"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/permissions_test.sh $<TARGET_FILE:specden_cli> ${PROJECT_SOURCE_DIR})

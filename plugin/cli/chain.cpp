@@ -12,7 +12,9 @@
 #include <OpenImageIO/sysutil.h>
 
 #include <chrono>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -88,6 +90,11 @@ OIIO::ImageBuf read_image(State& s, const std::string& path)
 {
     if (!fs::exists(path))
         SPECDEN_ERROR(path, ": no such file");
+    // OIIO reports an unreadable file as "not an OpenEXR file"; say what it is.
+    if (std::FILE* f = std::fopen(path.c_str(), "rb"))
+        std::fclose(f);
+    else
+        SPECDEN_ERROR(path, ": cannot open: ", std::strerror(errno));
     OIIO::ImageBuf buf(path);
     if (!buf.read(0, 0, true, OIIO::TypeDesc::FLOAT))
         SPECDEN_ERROR(path, ": cannot read: ", buf.geterror());
