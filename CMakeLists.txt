@@ -5,6 +5,23 @@ project(specden VERSION 0.1.0 LANGUAGES CXX)
 
 option(SPECDEN_BUILD_TESTS "Build the doctest suite" ON)
 option(SPECDEN_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(SPECDEN_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SPECDEN_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; implies the sanitizers)" OFF)
+
+# Sanitizers apply to every target of the build (libraries, tests, tools), so the
+# whole suite runs instrumented; CI does this in a second build folder.
+if(SPECDEN_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "specden: SPECDEN_FUZZ needs clang (libFuzzer), e.g. -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  set(SPECDEN_SANITIZE ON)
+  # Coverage for the fuzzers in every library; the fuzz targets link libFuzzer itself.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(SPECDEN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -28,6 +45,14 @@ specden_require(OpenColorIO libopencolorio-dev PATHS /usr/share/cmake)
 specden_require(OpenEXR libopenexr-dev)
 specden_require(nlohmann_json nlohmann-json3-dev)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# Open MPI (libopenmpi-dev) for data-parallel training; on when found.
+find_package(MPI QUIET COMPONENTS CXX)
+option(SPECDEN_WITH_MPI "Data-parallel specden-train over MPI" ${MPI_CXX_FOUND})
+if(SPECDEN_WITH_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "specden: SPECDEN_WITH_MPI needs MPI. Install the Debian packages "
+                      "'libopenmpi-dev' and 'openmpi-bin' (scripts/install-deps.sh does this).")
+endif()
+message(STATUS "specden: data-parallel training over MPI: ${SPECDEN_WITH_MPI}")
 if(SPECDEN_BUILD_TESTS)
   specden_require(doctest doctest-dev)
 endif()

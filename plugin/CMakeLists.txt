@@ -23,6 +23,12 @@ add_executable(specden-train cli/train_main.cpp)
 target_include_directories(specden-train PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(specden-train PRIVATE specden specden_ocio specden_core OpenImageIO::OpenImageIO)
 target_compile_options(specden-train PRIVATE -Wall -Wextra)
+if(SPECDEN_WITH_MPI)
+  # Data-parallel training: mpirun -np N specden-train ... (only the trainer uses MPI).
+  target_sources(specden-train PRIVATE train/mpi_collective.cpp)
+  target_link_libraries(specden-train PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(specden-train PRIVATE SPECDEN_WITH_MPI=1)
+endif()
 
 install(TARGETS specden_cli specden-train RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${SPECDEN_SOURCE_MODELS_DIR}/ DESTINATION ${SPECDEN_MODELS_INSTALL_DIR}

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages specden builds against, only those missing.
+# Extra package names given as arguments are installed too (CI's sanitizer build).
 set -euo pipefail
 pkgs=(cmake g++ make libopenimageio-dev openimageio-tools libopencolorio-dev opencolorio-tools
-      libopenexr-dev libdnnl-dev doctest-dev nlohmann-json3-dev python3)
+      libopenexr-dev libdnnl-dev doctest-dev nlohmann-json3-dev libopenmpi-dev openmpi-bin python3 "$@")
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -3,6 +3,7 @@
 
 #include "core/error.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <future>
@@ -15,11 +16,19 @@ struct Trainer::Prefetch {
     std::future<std::vector<TrainCrop>> batch;
 };
 
-Trainer::Trainer(Model initial, const TrainerOptions& options, const CropSource& source)
+Trainer::Trainer(Model initial, const TrainerOptions& options, const CropSource& source, Collective* collective)
     : m_dtype(m_engine.resolve(options.precision)), m_initial(std::move(initial)), m_options(options),
-      m_source(source), m_prefetch(std::make_unique<Prefetch>())
+      m_source(source), m_collective(collective && collective->size() > 1 ? collective : nullptr),
+      m_local_batch(options.batch), m_prefetch(std::make_unique<Prefetch>())
 {
-    m_net = std::make_unique<TrainNetwork>(m_engine, m_initial, options.batch, options.crop, options.crop,
+    if (m_collective) {
+        const int n = m_collective->size();
+        if (options.batch % n != 0)
+            SPECDEN_ERROR("batch ", options.batch, " does not split evenly over ", n,
+                          " processes: give a batch that is a multiple of ", n);
+        m_local_batch = options.batch / n;
+    }
+    m_net = std::make_unique<TrainNetwork>(m_engine, m_initial, m_local_batch, options.crop, options.crop,
                                            m_dtype);
     m_adam = std::make_unique<Adam>(options.adam, m_net->params());
 }
@@ -32,9 +41,39 @@ Trainer::~Trainer()
 
 void Trainer::fill_batch(int64_t step, std::vector<TrainCrop>& crops) const
 {
-    crops.resize(size_t(m_options.batch));
-    for (int i = 0; i < m_options.batch; ++i)
-        m_source.sample(step, i, m_options.crop, crops[size_t(i)]);
+    // This process's share of the global batch: the same (step, index) pairs one
+    // process would draw, so any number of processes trains on the same crops.
+    const int first = m_collective ? m_collective->rank() * m_local_batch : 0;
+    crops.resize(size_t(m_local_batch));
+    for (int i = 0; i < m_local_batch; ++i)
+        m_source.sample(step, first + i, m_options.crop, crops[size_t(i)]);
+}
+
+double Trainer::average_over_processes(double& loss)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    auto& params = m_net->params();
+    size_t count = 0;
+    for (const Param& p : params) count += p.grad_weights.size() + p.grad_bias.size();
+    m_gradient_buffer.resize(count);
+    float* at = m_gradient_buffer.data();
+    for (const Param& p : params) {
+        at = std::copy(p.grad_weights.begin(), p.grad_weights.end(), at);
+        at = std::copy(p.grad_bias.begin(), p.grad_bias.end(), at);
+    }
+    // One sum over every gradient: one latency per step instead of one per layer.
+    m_collective->sum(m_gradient_buffer.data(), count);
+    m_collective->sum(&loss, 1);
+    // Each process's gradient is the mean over its crops, so the mean over the
+    // global batch is the mean of the processes' gradients.
+    const float scale = 1.f / float(m_collective->size());
+    const float* from = m_gradient_buffer.data();
+    for (Param& p : params) {
+        for (float& g : p.grad_weights) g = *from++ * scale;
+        for (float& g : p.grad_bias) g = *from++ * scale;
+    }
+    loss /= double(m_collective->size());
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 StepResult Trainer::step()
@@ -53,7 +92,7 @@ StepResult Trainer::step()
         return b;
     });
 
-    const int s = m_options.crop, batch = m_options.batch;
+    const int s = m_options.crop, batch = m_local_batch;
     const size_t plane = size_t(s) * s;
     const TransferFunction tf(m_initial.transfer());
     std::vector<float> target(size_t(batch) * 3 * plane);
@@ -81,6 +120,9 @@ StepResult Trainer::step()
     r.step = m_step;
     r.loss = loss_and_gradient(m_options.loss, out.data(), target.data(), batch, s, s, grad.data());
     m_net->backward(grad);
+    if (m_collective)
+        r.reduce_seconds = average_over_processes(r.loss);
+    // After the sum every process sees the same gradients, so all skip alike.
     r.skipped = !std::isfinite(r.loss) || !gradients_finite(m_net->params());
     if (!r.skipped) {
         m_adam->update(m_net->params(), m_step);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "core/train/adam.h"
+#include "core/train/collective.h"
 #include "core/train/loss.h"
 #include "core/train/train_network.h"
 
@@ -31,6 +32,7 @@ public:
 };
 
 struct TrainerOptions {
+    /// Crops per step over all processes; each of N processes takes batch / N.
     int batch = 8;
     int crop = 128;
     /// Auto: bf16 activations and gradients (fp32 master weights, fp32 weight
@@ -45,11 +47,18 @@ struct StepResult {
     double loss = 0;
     bool skipped = false;  ///< NaN or Inf gradients: the update was not applied
     double seconds = 0;
+    double reduce_seconds = 0;  ///< of which summing gradients over the processes
 };
 
+/// Data parallelism: with a Collective of N processes, process r takes crops
+/// r * batch/N ... (r + 1) * batch/N - 1 of every step, the same crops one process
+/// would take, and the gradients are averaged over the processes before every
+/// Adam step, so each process takes the same step. Only the caller decides who
+/// writes files (checkpoints are the same on every process).
 class Trainer {
 public:
-    Trainer(Model initial, const TrainerOptions& options, const CropSource& source);
+    Trainer(Model initial, const TrainerOptions& options, const CropSource& source,
+            Collective* collective = nullptr);
     ~Trainer();
 
     StepResult step();
@@ -69,12 +78,17 @@ public:
 
 private:
     void fill_batch(int64_t step, std::vector<TrainCrop>& crops) const;
+    /// Averages gradients and the loss over the processes; returns the seconds it took.
+    double average_over_processes(double& loss);
 
     Engine m_engine;
     DataType m_dtype;
     Model m_initial;
     TrainerOptions m_options;
     const CropSource& m_source;
+    Collective* m_collective;
+    int m_local_batch;
+    std::vector<float> m_gradient_buffer;  // every gradient, back to back, for one sum
     std::unique_ptr<TrainNetwork> m_net;
     std::unique_ptr<Adam> m_adam;
     int64_t m_step = 0;

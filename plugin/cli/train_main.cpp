@@ -7,6 +7,9 @@
 #include "ocio/yuv.h"
 #include "plugin/prepare.h"
 #include "plugin/train/dataset.h"
+#ifdef SPECDEN_WITH_MPI
+#include "plugin/train/mpi_collective.h"
+#endif
 
 #include <OpenImageIO/argparse.h>
 
@@ -78,8 +81,14 @@ std::array<double, 9> yuv_matrix(const std::string& config, const std::string& w
     return m;
 }
 
-int run(int argc, const char** argv)
+/// Every process of a data-parallel run does the same steps; only the first one
+/// (rank 0) prints, validates and writes checkpoints and the exported file.
+int run(int argc, const char** argv, core::train::Collective* processes)
 {
+    const int rank = processes ? processes->rank() : 0, ranks = processes ? processes->size() : 1;
+    const bool leader = rank == 0;
+    if (!leader && !std::freopen("/dev/null", "w", stdout))
+        SPECDEN_ERROR("cannot silence the output of process ", rank);
     OIIO::ArgParse ap;
     ap.intro("specden-train -- trains a specden network on spectral renders")
         .usage("specden-train --data DIR -o OUT.safetensors [options]")
@@ -104,6 +113,7 @@ int run(int argc, const char** argv)
     ap.arg("--val-every N").dest("val_every").help("Validate every N steps (0 = only at the end)").defaultval(0);
     ap.arg("--checkpoint FILE").help("Checkpoint file (default: OUT with .ckpt)").defaultval("");
     ap.arg("--checkpoint-every N").dest("checkpoint_every").help("Checkpoint every N steps").defaultval(100);
+    ap.arg("--stop-at STEP").dest("stop_at").help("End this run after STEP with a checkpoint and no export, to resume later (jobs with a time limit)").defaultval(0);
     ap.arg("--resume FILE").help("Continue from a checkpoint").defaultval("");
     ap.arg("--init FILE").help("Start from these weights instead of He initialisation").defaultval("");
     ap.arg("--ocio FILE").help("OCIO config for the luma-chroma matrix").defaultval("");
@@ -167,8 +177,15 @@ int run(int argc, const char** argv)
                 initial.net().name.c_str(), initial.features().to_string().c_str(),
                 core::train::name_of(to.loss.kind));
 
-    core::train::Trainer trainer(initial, to, dataset);
-    std::printf("specden-train: %s compute, fp32 master weights\n", core::name_of(trainer.dtype()));
+    core::train::Trainer trainer(initial, to, dataset, processes);
+    std::printf("specden-train: %s compute, fp32 master weights", core::name_of(trainer.dtype()));
+    if (ranks > 1) {
+        size_t params = 0;
+        for (const auto& layer : initial.weights().tensors) params += layer.second.values.size();
+        std::printf("; %d processes, %d crops each per step, gradients summed with MPI_Allreduce (%zu floats, "
+                    "%.2f MiB per step)", ranks, to.batch / ranks, params, double(params) * 4 / (1 << 20));
+    }
+    std::printf("\n");
     if (!ap["resume"].get().empty()) {
         trainer.load_checkpoint(ap["resume"].get());
         std::printf("specden-train: resumed %s at step %lld\n", ap["resume"].get().c_str(),
@@ -178,10 +195,11 @@ int run(int argc, const char** argv)
     const int val_every = ap["val_every"].get<int>(), ckpt_every = ap["checkpoint_every"].get<int>();
     const auto start = std::chrono::steady_clock::now();
     const int64_t first = trainer.next_step();
-    double loss_sum = 0, window_seconds = 0;
+    double loss_sum = 0, window_seconds = 0, window_reduce = 0;
     int window = 0, skipped = 0;
     double last_loss = 0;
-    while (trainer.next_step() < steps) {
+    const int64_t stop_at = ap["stop_at"].get<int>() > 0 ? std::min<int64_t>(ap["stop_at"].get<int>(), steps) : steps;
+    while (trainer.next_step() < stop_at) {
         core::train::StepResult r = trainer.step();
         if (r.skipped) {
             ++skipped;
@@ -189,29 +207,41 @@ int run(int argc, const char** argv)
         }
         loss_sum += r.loss;
         window_seconds += r.seconds;
+        window_reduce += r.reduce_seconds;
         ++window;
         const int64_t done = trainer.next_step();
         if (done % log_every == 0 || done == steps) {
             last_loss = loss_sum / window;
             const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
             const double per_step = elapsed / double(done - first);
-            std::printf("step %lld/%lld  loss %.5f  %.1f samples/s  lr %.2e  ETA %s\n", (long long)done,
+            std::printf("step %lld/%lld  loss %.5f  %.1f samples/s  lr %.2e  ETA %s", (long long)done,
                         (long long)steps, last_loss, window * to.batch / window_seconds,
                         core::train::learning_rate(to.adam, done - 1), duration(per_step * double(steps - done)).c_str());
+            if (ranks > 1)
+                std::printf("  allreduce %.1f ms/step (%.1f%%)", 1e3 * window_reduce / window,
+                            100.0 * window_reduce / window_seconds);
+            std::printf("\n");
             std::fflush(stdout);
-            loss_sum = window_seconds = 0;
+            loss_sum = window_seconds = window_reduce = 0;
             window = 0;
         }
-        if (ckpt_every > 0 && done % ckpt_every == 0)
+        if (leader && ckpt_every > 0 && done % ckpt_every == 0)
             trainer.save_checkpoint(checkpoint);
-        if (val_every > 0 && done % val_every == 0 && !dataset.validation_cases().empty()) {
+        if (leader && val_every > 0 && done % val_every == 0 && !dataset.validation_cases().empty()) {
             Scores v = validate(trainer.model(), dataset.validation_cases(), dopt.channels);
             std::printf("validation at step %lld: PSNR %.3f dB, SSIM %.4f over %d images\n", (long long)done, v.psnr,
                         v.ssim, v.images);
             std::fflush(stdout);
         }
     }
+    if (!leader)
+        return 0;  // the same weights as rank 0's; it writes them
     trainer.save_checkpoint(checkpoint);
+    if (stop_at < steps) {
+        std::printf("specden-train: stopped at step %lld of %lld; resume with --resume %s\n", (long long)stop_at,
+                    (long long)steps, checkpoint.c_str());
+        return 0;
+    }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     Scores v;
     if (!dataset.validation_cases().empty())
@@ -220,13 +250,13 @@ int run(int argc, const char** argv)
     char provenance[1024];
     std::snprintf(provenance, sizeof provenance,
                   "specden-train: dataset %s (%zu scenes, %zu with achromatic targets, validation %s); loss %s; %s; %lld steps, batch %d, "
-                  "crop %d, lr %.3g, warm-up %lld, seed %u; this run %.0f s at %.1f samples/s; final training "
+                  "crop %d, lr %.3g, warm-up %lld, seed %u; this run %.0f s on %d process(es) at %.1f samples/s; final training "
                   "loss %.5f; validation PSNR %.3f dB, SSIM %.4f over %d images",
                   fs::path(data).filename().string().c_str(), dataset.scene_count(), dataset.grey_scene_count(),
                   dopt.val_scenes.empty() ? "none" : dopt.val_scenes.c_str(), core::train::name_of(to.loss.kind),
                   core::name_of(trainer.dtype()),
                   (long long)steps, to.batch, to.crop, to.adam.learning_rate, (long long)to.adam.warmup_steps, seed,
-                  wall, double(steps - first) * to.batch / wall, last_loss, v.psnr, v.ssim, v.images);
+                  wall, ranks, double(steps - first) * to.batch / wall, last_loss, v.psnr, v.ssim, v.images);
     // Fine-tuning: the exported file counts the steps of the weights it started from
     // too, and says what they were, so that a model's whole budget stays on record.
     std::string history = provenance;
@@ -256,9 +286,28 @@ int run(int argc, const char** argv)
 
 int main(int argc, const char** argv)
 {
+#ifdef SPECDEN_WITH_MPI
+    std::unique_ptr<MpiCollective> mpi;
     try {
-        return run(argc, argv);
+        mpi = MpiCollective::start_if_launched(&argc, const_cast<char***>(&argv));
     } catch (const std::exception& e) {
+        std::fprintf(stderr, "specden-train: error: %s\n", e.what());
+        return 1;
+    }
+    core::train::Collective* processes = mpi.get();
+#else
+    core::train::Collective* processes = nullptr;
+#endif
+    try {
+        return run(argc, argv, processes);
+    } catch (const std::exception& e) {
+        if (processes && processes->size() > 1) {
+            std::fprintf(stderr, "specden-train: error on process %d of %d: %s\n", processes->rank(),
+                         processes->size(), e.what());
+#ifdef SPECDEN_WITH_MPI
+            mpi->abort_all(1);  // the others would wait for this one in the next sum
+#endif
+        }
         std::fprintf(stderr, "specden-train: error: %s\n", e.what());
         return 1;
     }
