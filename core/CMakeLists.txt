@@ -36,8 +36,11 @@ target_link_libraries(specden_core PRIVATE $<BUILD_INTERFACE:nlohmann_json::nloh
 set_target_properties(specden_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(specden_core PRIVATE -Wall -Wextra)
 # Lets GCC call glibc's vector expf/logf/powf (libmvec) in the transfer loops. The
-# file sees only finite values: NaN and Inf are replaced before it.
-set_source_files_properties(transfer.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math")
+# file sees only finite values: NaN and Inf are replaced before it. GCC only: clang
+# 14 has no libmvec calls to gain, and with -ffast-math it folds the inverse to 0.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(transfer.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math")
+endif()
 
 add_executable(specden-init-model init_model_main.cpp)
 target_link_libraries(specden-init-model PRIVATE specden_core)

@@ -3,6 +3,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+# Tests forced on: a build/ configured without them must not pass on zero tests.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSPECDEN_BUILD_TESTS=ON -DSPECDEN_BUILD_BENCH=ON
 cmake --build build -j"$(nproc)"
-ctest --test-dir build --output-on-failure -j"$(nproc)"
+ctest --test-dir build --output-on-failure --no-tests=error -j"$(nproc)" --output-junit ctest-results.xml

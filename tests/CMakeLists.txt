@@ -44,10 +44,20 @@ add_test(NAME "ocio: shipped config passes ociocheck"
 set_tests_properties("ocio: shipped config passes ociocheck" PROPERTIES
   PASS_REGULAR_EXPRESSION "Validation[^\n]*\n[ ]*passed" FAIL_REGULAR_EXPRESSION "ERROR")
 add_test(NAME "install: a downstream project builds with find_package(specden) and denoises"
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CXX_COMPILER} "$<$<BOOL:${SPECDEN_SANITIZE}>:-fsanitize=address,undefined>")
 add_test(NAME "train: specden-train exports, fine-tunes with --init and records the budget"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_cli_test.sh $<TARGET_FILE:specden-train> ${CMAKE_CURRENT_SOURCE_DIR}/data)
 add_test(NAME "figures: the README's crops are what the shipped models make"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/figures_test.sh $<TARGET_FILE:specden_cli> ${PROJECT_SOURCE_DIR})
 add_test(NAME "command: unreadable inputs and unwritable folders fail clearly, as an unprivileged user"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/permissions_test.sh $<TARGET_FILE:specden_cli> ${PROJECT_SOURCE_DIR})
+
+if(SPECDEN_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+if(SPECDEN_WITH_MPI)
+  add_test(NAME "train: mpirun -np 2 gives the weights of one process, resumes across counts, fails when a process dies"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_train_test.sh $<TARGET_FILE:specden-train>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/data ${PROJECT_SOURCE_DIR})
+endif()

@@ -53,7 +53,7 @@ std::string run_error(const std::vector<std::string>& args)
 
 }  // namespace
 
-TEST_CASE("denoise: keeps size, AOV channels and metadata; writes finite RGB")
+TEST_CASE("denoise: keeps size, AOV channels and metadata - writes finite RGB")
 {
     OIIO::ImageBuf src(fixture);
     Report report;
@@ -92,7 +92,7 @@ TEST_CASE("denoise: NaN and Inf inputs are processed, counted and reported")
     CHECK(stats.nancount[0] + stats.infcount[1] == 0);
 }
 
-TEST_CASE("denoise: a 1x1 image and an ROI work; a Denoiser runs many frames")
+TEST_CASE("denoise: a 1x1 image and an ROI work - a Denoiser runs many frames")
 {
     OIIO::ImageBuf src(fixture);
     OIIO::ImageBuf one = denoise(src, {}, test_options(), OIIO::ROI(5, 6, 7, 8));
@@ -158,7 +158,7 @@ TEST_CASE("denoise: missing channels, mismatched AOVs and bad models are errors 
     CHECK(dst4.geterror().find("\"fp64\"") != std::string::npos);
 }
 
-TEST_CASE("command: a chain denoises and writes; bad input fails and loses nothing")
+TEST_CASE("command: a chain denoises and writes - bad input fails and loses nothing")
 {
     const std::string dir = scratch("cli");
     const std::string out = dir + "/out.exr";

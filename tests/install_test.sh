@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # Installs the build tree to a temporary prefix, builds examples/cpp against it with
-# find_package(specden), and runs it on a fixture.
+# find_package(specden), and runs it on a fixture. A sanitizer build's static
+# libraries need the downstream project built with the same compiler and flags.
+# Usage: install_test.sh BUILD SOURCE [CXX] [FLAGS]
 set -euo pipefail
-build=$1; source=$2
+build=$1; source=$2; cxx=${3:-c++}; flags=${4:-}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cmake --install "$build" --prefix "$tmp/prefix" > /dev/null
-cmake -S "$source/examples/cpp" -B "$tmp/build" -DCMAKE_PREFIX_PATH="$tmp/prefix" -DCMAKE_BUILD_TYPE=Release > /dev/null
+cmake -S "$source/examples/cpp" -B "$tmp/build" -DCMAKE_PREFIX_PATH="$tmp/prefix" -DCMAKE_BUILD_TYPE=Release \
+      -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" > /dev/null
 cmake --build "$tmp/build" > /dev/null
 SPECDEN_MODELS="$tmp/prefix/share/specden/models" "$tmp/build/example_denoise" \
     "$source/tests/data/glass64_spp0016.exr" "$tmp/out.exr"

@@ -42,7 +42,7 @@ TEST_CASE("metrics: hand-computed MSE, PSNR, SSIM, display mapping and relative 
           doctest::Approx(1.0 / 1.01));
 }
 
-TEST_CASE("eval: the reference against itself is exact; rows follow Table 1; formats print inf")
+TEST_CASE("eval: the reference against itself is exact - rows follow Table 1 - formats print inf")
 {
     Options opt;
     opt.model = SPECDEN_TEST_MODEL;

@@ -137,7 +137,9 @@ TEST_CASE("network: receptive radius follows conv, pool, upsample and concat exa
     // By hand, per level k of a U-Net with L levels, the encoder reaches 2^k (conv) and
     // pools add 2^(k-1) on the right; the decoder adds 2 * 2^k (two convs) and the
     // upsample 2^k on the left. For L = 5 both sides come to 94 px, for L = 3 to 22 px.
-    for (auto [levels, radius] : {std::pair{3, 22}, std::pair{5, 94}}) {
+    for (const auto& level_radius : {std::pair{3, 22}, std::pair{5, 94}}) {
+        // Named copies: a structured binding cannot be captured in C++17 (clang).
+        const int levels = level_radius.first, radius = level_radius.second;
         CAPTURE(levels);
         const core::UNetDesc desc = small_unet(levels);
         const core::Model model = core::Model::untrained(desc, core::Features::all(),

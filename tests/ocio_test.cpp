@@ -37,9 +37,10 @@ std::vector<float> to_yuv(const ocio::YuvTransform& t, std::vector<float> rgb, i
 TEST_CASE("ocio: working -> YUV -> working is the identity, for every shipped space")
 {
     ocio::ColorConfig config;
-    for (auto [working, yuv] : {std::pair{"lin_rec709", "yuv_bt709"}, std::pair{"lin_rec709", "yuv_bt2020"},
-                                std::pair{"acescg", "yuv_bt709"}, std::pair{"lin_rec709", "ycbcr_bt709_srgb"},
-                                std::pair{"lin_rec709", "yxy_bt709"}}) {
+    for (const auto& spaces : {std::pair{"lin_rec709", "yuv_bt709"}, std::pair{"lin_rec709", "yuv_bt2020"},
+                               std::pair{"acescg", "yuv_bt709"}, std::pair{"lin_rec709", "ycbcr_bt709_srgb"},
+                               std::pair{"lin_rec709", "yxy_bt709"}}) {
+        const char *working = spaces.first, *yuv = spaces.second;  // capturable, unlike bindings
         CAPTURE(working);
         CAPTURE(yuv);
         ocio::YuvTransform t(config, working, yuv);
@@ -68,7 +69,7 @@ TEST_CASE("ocio: YUV of pure primaries matches the BT.709 matrix")
     }
 }
 
-TEST_CASE("merge: own Y and UV give the image back; GT.L changes luminance only")
+TEST_CASE("merge: own Y and UV give the image back - GT.L changes luminance only")
 {
     ocio::ColorConfig config;
     ocio::YuvTransform t(config);
@@ -173,7 +174,7 @@ TEST_CASE("ocio: a missing or invalid config, or an unknown colour space, is a c
     CHECK_THROWS_WITH_AS(ocio::parse_mode("blend"), doctest::Contains("unknown mode \"blend\""), Error);
 }
 
-TEST_CASE("pipeline: keep-luma keeps the input's Y; merged takes Y from MC and UV from SRd")
+TEST_CASE("pipeline: keep-luma keeps the input's Y - merged takes Y from MC and UV from SRd")
 {
     // Linear transfer keeps untrained outputs moderate; with PU they reach ~1e5, and
     // recovering a Y of 0.2 from RGB that large loses more than the tolerance to

@@ -109,7 +109,7 @@ TEST_CASE("frames: a sequence loads the models once, reports a bad frame by name
     CHECK(fs::last_write_time(dir / "clean.0001.exr") == before);
 }
 
-TEST_CASE("frames: without --frames a sequence runs over the frames on disk; misuse is an error")
+TEST_CASE("frames: without --frames a sequence runs over the frames on disk - misuse is an error")
 {
     const fs::path dir = make_frames("scan", {3, 9});
     const std::string in = (dir / "render.#.exr").string();

@@ -306,7 +306,9 @@ TEST_CASE("trainer: resuming from a checkpoint gives the weights of an uninterru
     std::remove(path.c_str());
 
     const core::Weights a = straight.model().weights(), b = resumed.model().weights();
-    for (const auto& [name, t] : a.tensors) {
+    for (const auto& tensor : a.tensors) {
+        const std::string& name = tensor.first;  // capturable, unlike a binding
+        const auto& t = tensor.second;
         CAPTURE(name);
         CHECK(reference::max_abs_diff(b.tensors.at(name).values, t.values) == 0.0);
     }

@@ -72,7 +72,9 @@ TEST_CASE("weights: save and load round trip, f32 exactly and bf16 within roundi
     CHECK(back.transfer() == core::TransferKind::PU);
     CHECK_FALSE(back.trained());
     CHECK(back.weights().metadata == m.weights().metadata);
-    for (const auto& [name, t] : m.weights().tensors) {
+    for (const auto& tensor : m.weights().tensors) {
+        const std::string& name = tensor.first;  // capturable, unlike a binding
+        const auto& t = tensor.second;
         CAPTURE(name);
         CHECK(back.weights().tensors.at(name).values == t.values);
     }

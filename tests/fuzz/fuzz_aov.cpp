@@ -1,0 +1,38 @@
+// SPDX-License-Identifier: Apache-2.0
+// libFuzzer target: AOV and layer discovery on arbitrary channel names. The input
+// is newline-separated channel names; the last line is also tried as an explicit
+// channel override (":albedoch=..."), as a user would type it.
+#include "core/error.h"
+#include "plugin/aov.h"
+
+#include <OpenImageIO/strutil.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
+{
+    const std::string text(reinterpret_cast<const char*>(data), size);
+    std::vector<std::string> names;
+    for (auto n : OIIO::Strutil::splits(text, "\n", 256))
+        names.emplace_back(n);
+    if (names.empty()) return 0;
+    OIIO::ImageSpec spec(4, 4, int(names.size()), OIIO::TypeDesc::FLOAT);
+    spec.channelnames = names;
+    const std::string override_names = names.back();
+    for (auto kind : {specden::AovKind::Color, specden::AovKind::Albedo, specden::AovKind::Normal,
+                      specden::AovKind::Depth}) {
+        try {
+            std::string tried;
+            const std::vector<int> found = specden::find_aov_channels(spec, kind, "", &tried);
+            for (int c : found)
+                if (c < 0 || c >= spec.nchannels) __builtin_trap();  // an index outside the image
+            for (int c : specden::find_aov_channels(spec, kind, override_names))
+                if (c < 0 || c >= spec.nchannels) __builtin_trap();
+        } catch (const specden::Error&) {
+        }
+    }
+    (void)specden::channel_list(spec);
+    return 0;
+}
