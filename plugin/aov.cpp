@@ -5,6 +5,8 @@
 
 #include <OpenImageIO/strutil.h>
 
+#include <algorithm>
+
 namespace specden {
 
 namespace {
@@ -68,7 +70,7 @@ std::string channel_list(const OIIO::ImageSpec& spec)
 }
 
 std::vector<int> find_aov_channels(const OIIO::ImageSpec& spec, AovKind kind,
-                                   const std::string& names, std::string* tried)
+                                   const std::string& names, std::string* tried, const std::string& layer)
 {
     std::vector<std::vector<std::string>> sets;
     if (!names.empty()) {
@@ -80,7 +82,13 @@ std::vector<int> find_aov_channels(const OIIO::ImageSpec& spec, AovKind kind,
                           channel_count(kind), " names");
         sets.push_back(explicit_set);
     } else {
-        sets = candidates(kind);
+        if (!layer.empty())
+            for (const auto& set : candidates(kind)) {
+                std::vector<std::string> in_layer;
+                for (const auto& n : set) in_layer.push_back(layer + "." + n);
+                sets.push_back(std::move(in_layer));
+            }
+        for (const auto& set : candidates(kind)) sets.push_back(set);
     }
     if (tried)
         tried->clear();
@@ -98,6 +106,45 @@ std::vector<int> find_aov_channels(const OIIO::ImageSpec& spec, AovKind kind,
             *tried += (tried->empty() ? "\"" : ", \"") + OIIO::Strutil::join(set, ",") + "\"";
     }
     return {};
+}
+
+std::vector<std::string> colour_layers(const OIIO::ImageSpec& spec)
+{
+    std::vector<std::string> layers;
+    if (!find_aov_channels(spec, AovKind::Color, "").empty())
+        layers.emplace_back();
+    // Plain "<layer>.R" is not a layer marker: pbrt's "Albedo.R" would be one.
+    for (const char* suffix : {".Combined.R", ".rgba.R", ".beauty.R"})
+        for (const auto& name : spec.channelnames) {
+            const size_t n = std::char_traits<char>::length(suffix);
+            if (name.size() <= n || name.compare(name.size() - n, n, suffix) != 0)
+                continue;
+            const std::string layer = name.substr(0, name.size() - n);
+            if (std::find(layers.begin(), layers.end(), layer) != layers.end())
+                continue;
+            // The whole colour set must be inside the layer, not at the top level.
+            std::vector<int> idx = find_aov_channels(spec, AovKind::Color, "", nullptr, layer);
+            if (!idx.empty() && OIIO::Strutil::starts_with(spec.channel_name(idx[0]), layer + "."))
+                layers.push_back(layer);
+        }
+    return layers;
+}
+
+std::string choose_layer(const OIIO::ImageSpec& spec, const std::string& requested, const std::string& image)
+{
+    const std::vector<std::string> layers = colour_layers(spec);
+    std::string list;
+    for (const auto& l : layers) list += (list.empty() ? "" : ", ") + (l.empty() ? std::string("(top level)") : l);
+    if (!requested.empty()) {
+        if (std::find(layers.begin(), layers.end(), requested) == layers.end())
+            SPECDEN_ERROR(image, ": no layer \"", requested, "\" with colour (layers with colour: ",
+                          list.empty() ? "none" : list, ")");
+        return requested;
+    }
+    if (layers.size() > 1)
+        SPECDEN_ERROR(image, ": several layers hold colour: ", list,
+                      "; choose one with --denoise:inlayer=NAME (Aux::input_layer in C++, layer= in Python)");
+    return layers.empty() ? std::string() : layers[0];
 }
 
 }  // namespace specden

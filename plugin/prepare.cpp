@@ -118,6 +118,12 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
     if (p.roi.width() <= 0 || p.roi.height() <= 0)
         SPECDEN_ERROR(color_name, ": region to denoise is empty");
 
+    // Explicit colour channels need no layer unless one was asked for; AOVs are
+    // then still looked for in the only layer, if there is one.
+    const std::string layer =
+        aux.color_channels.empty() || !aux.input_layer.empty()
+            ? choose_layer(color.spec(), aux.input_layer, color_name)
+            : (colour_layers(color.spec()).size() == 1 ? colour_layers(color.spec())[0] : std::string());
     auto find = [&](AovKind kind, const OIIO::ImageBuf& given, const std::string& names,
                     std::vector<float>& out) {
         const OIIO::ImageBuf& src = given.initialized() ? given : color;
@@ -133,7 +139,7 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
                               p.roi.height(), "+", p.roi.xbegin, "+", p.roi.ybegin);
         }
         std::string tried;
-        std::vector<int> idx = find_aov_channels(src.spec(), kind, names, &tried);
+        std::vector<int> idx = find_aov_channels(src.spec(), kind, names, &tried, layer);
         const OIIO::ImageBuf* from = &src;
         std::string from_name = src_name;
         OIIO::ImageBuf part;
@@ -146,10 +152,17 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
             if (r.xbegin > p.roi.xbegin || r.ybegin > p.roi.ybegin || r.xend < p.roi.xend || r.yend < p.roi.yend)
                 SPECDEN_ERROR(from_name, ": data window does not cover the colour part's");
         }
-        if (idx.empty())
+        if (idx.empty()) {
+            // Cycles writes its Denoising passes only when asked to: say where.
+            const bool blender = channel_list(src.spec()).find("Combined.") != std::string::npos;
             SPECDEN_ERROR(src_name, ": no ", name_of(kind), " channels (tried ", tried, "; found ",
                           channel_list(src.spec()), color.nsubimages() > 1 ? ", and in its other parts" : "",
-                          ")");
+                          ")",
+                          blender && kind != AovKind::Color
+                              ? "; in Blender, turn on View Layer Properties > Passes > Data > Denoising Data, "
+                                "or denoise with --denoise:mode=mc, which needs colour only"
+                              : "");
+        }
         out = packed_channels(*from, idx, p.roi);
         std::string taken;
         for (int c : idx)

@@ -156,6 +156,7 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     if (m.count("colorspace")) opt.working_space = m.at("colorspace");
     if (m.count("yuv")) opt.yuv_space = m.at("yuv");
     if (m.count("layer")) opt.layer = m.at("layer");
+    if (m.count("inlayer")) s.aux.input_layer = m.at("inlayer");
     if (m.count("colorch")) s.aux.color_channels = m.at("colorch");
     if (m.count("albedoch")) s.aux.albedo_channels = m.at("albedoch");
     if (m.count("normalch")) s.aux.normal_channels = m.at("normalch");
@@ -231,6 +232,7 @@ const std::vector<Command>& commands()
           {"maxmem", "MiB", "1024", "cap on the network's working memory"},
           {"tile", "px", "0 (auto)", "force a square tile size"},
           {"layer", "name", "none", "add the result as <name>.R/G/B instead of replacing RGB"},
+          {"inlayer", "name", "the only layer", "render layer of a multilayer EXR to read, e.g. ViewLayer"},
           {"colorch", "names", "discovered", "colour channels, e.g. R,G,B"},
           {"albedoch", "names", "discovered", "albedo channels, e.g. Albedo.R,Albedo.G,Albedo.B"},
           {"normalch", "names", "discovered", "normal channels, e.g. N.X,N.Y,N.Z"},

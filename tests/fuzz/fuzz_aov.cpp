@@ -34,5 +34,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
         }
     }
     (void)specden::channel_list(spec);
+    // Layer discovery, and choosing one by a name from the input.
+    for (const std::string& layer : specden::colour_layers(spec))
+        if (specden::find_aov_channels(spec, specden::AovKind::Color, "", nullptr, layer).size() != 3)
+            __builtin_trap();  // a layer that was reported must hold colour
+    try {
+        specden::choose_layer(spec, override_names, "fuzz.exr");
+    } catch (const specden::Error&) {
+    }
     return 0;
 }

@@ -25,6 +25,10 @@ struct Aux {
     OIIO::ImageBuf depth;
     /// Luminance source for mode "external-luma" (e.g. another denoiser's output).
     OIIO::ImageBuf luma;
+    /// The render layer of a multilayer EXR to read ("ViewLayer" for Blender's
+    /// "ViewLayer.Combined.R", "ViewLayer.Denoising Albedo.R", ...). Empty: the only
+    /// layer that holds colour; a file with several is an error listing them.
+    std::string input_layer;
     /// Explicit channel names, comma separated ("Albedo.R,Albedo.G,Albedo.B"), that
     /// override discovery; they refer to the aux image if given, else to colour.
     std::string color_channels, albedo_channels, normal_channels, depth_channels, luma_channels;
