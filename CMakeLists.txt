@@ -5,6 +5,7 @@ project(specden VERSION 0.1.0 LANGUAGES CXX)
 
 option(SPECDEN_BUILD_TESTS "Build the doctest suite" ON)
 option(SPECDEN_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(SPECDEN_BUILD_PYTHON "Build the Python module (pybind11, numpy)" ON)
 option(SPECDEN_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SPECDEN_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; implies the sanitizers)" OFF)
 
@@ -56,6 +57,15 @@ message(STATUS "specden: data-parallel training over MPI: ${SPECDEN_WITH_MPI}")
 if(SPECDEN_BUILD_TESTS)
   specden_require(doctest doctest-dev)
 endif()
+if(SPECDEN_BUILD_PYTHON)
+  # Debian's python3 (the one Blender runs and python3-numpy serves), not another one first in PATH.
+  if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  specden_require(pybind11 pybind11-dev)
+endif()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/specdenDebianFixes.cmake)
 specden_sanitise_dependency_includes()
@@ -67,6 +77,9 @@ set(SPECDEN_SOURCE_MODELS_DIR ${CMAKE_CURRENT_SOURCE_DIR}/models)
 add_subdirectory(core)
 add_subdirectory(ocio)
 add_subdirectory(plugin)
+if(SPECDEN_BUILD_PYTHON)
+  add_subdirectory(plugin/python)
+endif()
 
 # find_package(specden) for downstream projects: the three static libraries (the
 # public one needs the other two at link time), the public header and the config.

@@ -7,3 +7,6 @@ target_link_libraries(bench_inference PRIVATE specden_core)
 add_executable(bench_training bench_training.cpp)
 target_include_directories(bench_training PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_training PRIVATE specden_core)
+
+add_executable(bench_frame bench_frame.cpp)
+target_link_libraries(bench_frame PRIVATE specden)

@@ -68,6 +68,15 @@ Denoiser& Denoiser::operator=(Denoiser&&) noexcept = default;
 bool Denoiser::ok() const { return m_impl->pipeline != nullptr; }
 const std::string& Denoiser::error() const { return m_impl->error; }
 
+std::vector<std::string> Denoiser::inputs() const
+{
+    std::vector<std::string> names;
+    if (m_impl->features.albedo) names.emplace_back("albedo");
+    if (m_impl->features.normal) names.emplace_back("normal");
+    if (m_impl->features.depth) names.emplace_back("depth");
+    return names;
+}
+
 bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& aux, OIIO::ROI roi,
                    int nthreads, Report* report)
 {

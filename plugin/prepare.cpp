@@ -21,14 +21,18 @@ namespace {
 std::vector<float> packed_channels(const OIIO::ImageBuf& buf, const std::vector<int>& idx,
                                    OIIO::ROI roi)
 {
-    OIIO::ImageBuf picked = OIIO::ImageBufAlgo::channels(buf, int(idx.size()), idx);
-    if (picked.has_error())
-        SPECDEN_ERROR(image_name(buf, "image"), ": ", picked.geterror());
-    roi.chbegin = 0;
-    roi.chend = int(idx.size());
-    std::vector<float> data(size_t(roi.width()) * roi.height() * idx.size());
-    if (!picked.get_pixels(roi, OIIO::TypeDesc::FLOAT, data.data()))
-        SPECDEN_ERROR(image_name(buf, "image"), ": ", picked.geterror());
+    // Straight from the image into the packed buffer, one channel at a time with
+    // the packed pixel stride: one copy, in any channel order, from any layout
+    // (files, and arrays wrapped with their own strides).
+    const size_t n = idx.size();
+    std::vector<float> data(size_t(roi.width()) * roi.height() * n);
+    for (size_t c = 0; c < n; ++c) {
+        roi.chbegin = idx[c];
+        roi.chend = idx[c] + 1;
+        if (!buf.get_pixels(roi, OIIO::TypeDesc::FLOAT, data.data() + c, OIIO::stride_t(n * sizeof(float)),
+                            OIIO::stride_t(n * sizeof(float) * size_t(roi.width()))))
+            SPECDEN_ERROR(image_name(buf, "image"), ": ", buf.geterror());
+    }
     return data;
 }
 

@@ -62,3 +62,10 @@ if(SPECDEN_WITH_MPI)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_train_test.sh $<TARGET_FILE:specden-train>
                    ${CMAKE_CURRENT_SOURCE_DIR}/data ${PROJECT_SOURCE_DIR})
 endif()
+if(SPECDEN_BUILD_PYTHON)
+  add_test(NAME "python: the specden module (pytest)"
+           COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties("python: the specden module (pytest)" PROPERTIES ENVIRONMENT
+    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SPECDEN_TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data;SPECDEN_CLI=$<TARGET_FILE:specden_cli>"
+    FAIL_REGULAR_EXPRESSION "no tests ran|[0-9]+ skipped")
+endif()

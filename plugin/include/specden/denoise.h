@@ -14,6 +14,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace specden {
 
@@ -109,6 +110,9 @@ public:
     /// False (with error()) if the model could not be loaded.
     bool ok() const;
     const std::string& error() const;
+    /// The auxiliary inputs the loaded networks read besides colour, by name
+    /// ("albedo", "normal", "depth"), so a host can ask for them up front.
+    std::vector<std::string> inputs() const;
     bool run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& aux = {},
              OIIO::ROI roi = {}, int nthreads = 0, Report* report = nullptr);
     /// As above, with `progress` in place of Options::progress for this run.

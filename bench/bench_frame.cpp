@@ -1,0 +1,41 @@
+// SPDX-License-Identifier: Apache-2.0
+// bench_frame: median milliseconds of specden::Denoiser::run on one image already in
+// memory (the C++ side of bench/bench_python.py). Usage: bench_frame IMAGE [RUNS] [PRECISION]
+#include "specden/denoise.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+int main(int argc, char** argv)
+{
+    if (argc < 2) {
+        std::fprintf(stderr, "usage: bench_frame IMAGE [RUNS] [PRECISION]\n");
+        return 2;
+    }
+    const int runs = argc > 2 ? std::atoi(argv[2]) : 5;
+    specden::Options o;
+    if (argc > 3) o.precision = argv[3];
+    OIIO::ImageBuf src(argv[1]);
+    if (!src.read(0, 0, true, OIIO::TypeDesc::FLOAT)) {
+        std::fprintf(stderr, "bench_frame: %s\n", src.geterror().c_str());
+        return 1;
+    }
+    specden::Denoiser d(o);
+    OIIO::ImageBuf dst;
+    if (!d.run(dst, src)) {  // warm-up: builds the networks for this size
+        std::fprintf(stderr, "bench_frame: %s\n", dst.geterror().c_str());
+        return 1;
+    }
+    std::vector<double> ms;
+    for (int i = 0; i < runs; ++i) {
+        const auto t0 = std::chrono::steady_clock::now();
+        d.run(dst, src);
+        ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    std::sort(ms.begin(), ms.end());
+    std::printf("%.2f\n", ms[ms.size() / 2]);
+    return 0;
+}

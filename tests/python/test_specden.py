@@ -1,0 +1,172 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The Python module: equal to the C++ library, every dtype and layout, every error,
+the GIL released while denoising, and cancellation. Run by ctest with pytest;
+SPECDEN_CLI and SPECDEN_TEST_DATA come from CMake."""
+import os
+import subprocess
+import tempfile
+import threading
+import time
+
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+
+import specden
+
+DATA = os.environ["SPECDEN_TEST_DATA"]
+CLI = os.environ["SPECDEN_CLI"]
+FIXTURE = os.path.join(DATA, "glass64_spp0016.exr")
+
+
+def channels(path, names):
+    buf = oiio.ImageBuf(path)
+    spec = buf.spec()
+    idx = [spec.channelindex(n) for n in names]
+    assert min(idx) >= 0, (path, names)
+    pixels = buf.get_pixels(oiio.FLOAT)
+    return np.ascontiguousarray(pixels[..., idx])
+
+
+@pytest.fixture(scope="module")
+def inputs():
+    return {
+        "color": channels(FIXTURE, ["R", "G", "B"]),
+        "albedo": channels(FIXTURE, ["Albedo.R", "Albedo.G", "Albedo.B"]),
+        "normal": channels(FIXTURE, ["Ns.X", "Ns.Y", "Ns.Z"]),
+        "depth": channels(FIXTURE, ["P.Z"])[..., 0],
+    }
+
+
+@pytest.fixture(scope="module")
+def merged(inputs):
+    return specden.denoise(**inputs, precision="fp32")
+
+
+def test_equals_the_cpp_library_on_the_fixture(inputs, merged):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out.exr")
+        subprocess.run([CLI, FIXTURE, "--denoise:precision=fp32", "-o:datatype=float", out],
+                       check=True, capture_output=True)
+        want = channels(out, ["R", "G", "B"])
+    assert merged.dtype == np.float32 and merged.shape == inputs["color"].shape
+    np.testing.assert_array_equal(merged, want)
+    assert np.abs(merged - inputs["color"]).mean() > 1e-3  # it denoised
+
+
+@pytest.mark.parametrize("dtype", [np.float16, np.float32, np.float64])
+@pytest.mark.parametrize("layout", ["C", "F", "strided", "reversed", "rgba-view"])
+def test_every_dtype_and_layout_gives_the_same_result(inputs, dtype, layout):
+    def arrange(a):
+        a = a.astype(dtype)
+        want = np.ascontiguousarray(a)
+        if layout == "F":
+            a = np.asfortranarray(a)
+        elif layout == "strided":  # every other column of a wider array
+            wide = np.zeros((a.shape[0], a.shape[1] * 2) + a.shape[2:], dtype)
+            wide[:, ::2] = a
+            a = wide[:, ::2]
+        elif layout == "reversed":  # negative strides: a flipped view of flipped data
+            a = np.ascontiguousarray(a[::-1])[::-1]
+        elif layout == "rgba-view" and a.ndim == 3:  # the first 3 channels of 4
+            four = np.zeros(a.shape[:2] + (4,), dtype)
+            four[..., :3] = a
+            a = four[..., :3]
+        return a, want
+    arranged, contiguous = zip(*(arrange(inputs[k]) for k in ("color", "albedo", "normal", "depth")))
+    got = specden.denoise(*arranged, precision="fp32")
+    want = specden.denoise(*contiguous, precision="fp32")
+    np.testing.assert_array_equal(got, want)
+    if dtype == np.float32:
+        np.testing.assert_array_equal(got, specden.denoise(**inputs, precision="fp32"))
+
+
+def test_alpha_is_passed_through(inputs, merged):
+    alpha = np.linspace(0, 1, inputs["color"].size // 3, dtype=np.float32).reshape(inputs["color"].shape[:2])
+    rgba = np.dstack([inputs["color"], alpha])
+    out = specden.denoise(rgba, inputs["albedo"], inputs["normal"], inputs["depth"], precision="fp32")
+    assert out.shape == rgba.shape
+    np.testing.assert_array_equal(out[..., 3], alpha)
+    np.testing.assert_array_equal(out[..., :3], merged)
+
+
+def test_a_denoiser_runs_many_frames_and_modes_differ(inputs, merged):
+    d = specden.Denoiser(precision="fp32")
+    assert d.inputs == ["albedo", "normal", "depth"]
+    for _ in range(2):
+        np.testing.assert_array_equal(d.run(**inputs), merged)
+    mc = specden.Denoiser(mode="mc", precision="fp32")
+    assert mc.inputs == []
+    assert np.abs(mc.run(inputs["color"]) - merged).max() > 0
+
+
+def test_wrong_shapes_dtypes_and_sizes_raise_value_error_naming_the_argument(inputs):
+    c, a, n, z = inputs["color"], inputs["albedo"], inputs["normal"], inputs["depth"]
+    cases = [
+        (dict(color=c[..., :2], albedo=a, normal=n, depth=z), r"color: expected 3 or 4 channels, got shape \(64, 64, 2\)"),
+        (dict(color=c[0], albedo=a, normal=n, depth=z), r"color: expected an H x W x C array, got shape \(64, 3\)"),
+        (dict(color=c.astype(np.int32), albedo=a, normal=n, depth=z), r"color: dtype int32"),
+        (dict(color=c, albedo=a[:32], normal=n, depth=z), r"albedo: shape \(32, 64, 3\) does not match the colour image's 64 x 64"),
+        (dict(color=c, albedo=a, normal=n[..., :1], depth=z), r"normal: expected 3 channels, got shape \(64, 64, 1\)"),
+        (dict(color=c, albedo=a, normal=n, depth=np.dstack([z, z])), r"depth: expected 1 channels, got shape \(64, 64, 2\)"),
+        (dict(color=c[:0], albedo=a[:0], normal=n[:0], depth=z[:0]), r"color: empty image"),
+        (dict(color=c), r"also read albedo, normal, depth"),
+    ]
+    for kwargs, message in cases:
+        with pytest.raises(ValueError, match=message):
+            specden.denoise(**kwargs)
+
+
+def test_library_errors_raise_specden_error_with_its_message(inputs):
+    assert issubclass(specden.Error, RuntimeError)
+    with pytest.raises(specden.Error, match='unknown mode "bogus"'):
+        specden.denoise(inputs["color"], mode="bogus")
+    with pytest.raises(specden.Error, match="no/such/model.safetensors"):
+        specden.Denoiser(model="no/such/model.safetensors")
+    with pytest.raises(specden.Error, match="precision"):
+        specden.denoise(**inputs, precision="fp8")
+    bad = inputs["color"].copy()
+    bad[3, 4, 1] = np.nan  # replaced and counted, not an error
+    assert np.isfinite(specden.denoise(bad, mode="mc")).all()
+
+
+def test_the_gil_is_released_while_denoising(inputs):
+    big = {k: np.tile(v, (4, 4, 1) if v.ndim == 3 else (4, 4)) for k, v in inputs.items()}
+    done = threading.Event()
+    def work():
+        specden.denoise(**big, precision="fp32")
+        done.set()
+    t = threading.Thread(target=work)
+    ticks = 0
+    t.start()
+    while not done.is_set():  # Python code runs on this thread meanwhile
+        ticks += 1
+        time.sleep(0.001)
+    t.join()
+    assert ticks > 20
+
+
+def test_progress_reports_every_tile_and_false_cancels(inputs):
+    calls = []
+    def record(network, done, total):
+        calls.append((network, done, total))
+        return True
+    d = specden.Denoiser(precision="fp32", max_memory_mb=1024)
+    d.run(**inputs, progress=record)
+    assert [c[0] for c in calls] == ["srd", "mc"]  # one tile each for 64 x 64
+    assert all(done == total for _, done, total in calls)
+
+    seen = []
+    def stop(network, done, total):
+        seen.append(network)
+        return False
+    with pytest.raises(specden.Cancelled, match="cancelled"):
+        d.run(**inputs, progress=stop)
+    assert seen == ["srd"]  # stopped at the first tile: mc never ran
+    assert issubclass(specden.Cancelled, specden.Error)
+
+    def boom(network, done, total):
+        raise KeyError("from the callback")
+    with pytest.raises(KeyError, match="from the callback"):
+        d.run(**inputs, progress=boom)
+    np.testing.assert_array_equal(d.run(**inputs), specden.denoise(**inputs, precision="fp32"))
