@@ -65,7 +65,22 @@ endif()
 if(SPECDEN_BUILD_PYTHON)
   add_test(NAME "python: the specden module (pytest)"
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
-  set_tests_properties("python: the specden module (pytest)" PROPERTIES ENVIRONMENT
-    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;SPECDEN_TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data;SPECDEN_CLI=$<TARGET_FILE:specden_cli>"
+  set(SPECDEN_PYTEST_ENV
+    "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;SPECDEN_TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data;SPECDEN_CLI=$<TARGET_FILE:specden_cli>")
+  if(SPECDEN_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    # The interpreter is not instrumented: preload the sanitizer runtime the module
+    # links against; CPython's own allocations that live until exit are not leaks of ours.
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libclang_rt.asan-x86_64.so
+                    OUTPUT_VARIABLE SPECDEN_ASAN_RUNTIME OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND SPECDEN_PYTEST_ENV "LD_PRELOAD=${SPECDEN_ASAN_RUNTIME}"
+         "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+  endif()
+  set_tests_properties("python: the specden module (pytest)" PROPERTIES ENVIRONMENT "${SPECDEN_PYTEST_ENV}"
     FAIL_REGULAR_EXPRESSION "no tests ran|[0-9]+ skipped")
+endif()
+find_program(SPECDEN_BLENDER blender)
+if(SPECDEN_BUILD_PYTHON AND SPECDEN_BLENDER AND NOT SPECDEN_SANITIZE)
+  # Blender loads the module into its own (uninstrumented) Python, so not in the sanitizer build.
+  add_test(NAME "blender: the add-on denoises a Cycles render, after render too, and unregisters cleanly (headless)"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/addon_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/python)
 endif()

@@ -14,3 +14,15 @@ cmake --build "$tmp/build" > /dev/null
 SPECDEN_MODELS="$tmp/prefix/share/specden/models" "$tmp/build/example_denoise" \
     "$source/tests/data/glass64_spp0016.exr" "$tmp/out.exr"
 test -s "$tmp/out.exr"
+# The Python module goes where Debian's python3 looks once the prefix is /usr/local
+# (the default) or /usr, and imports from there.
+module=$(find "$tmp/prefix" -name 'specden.cpython-*.so' | head -n 1)
+if [ -n "$module" ]; then
+  dir=$(dirname "${module#"$tmp/prefix"}")
+  /usr/bin/python3 - "/usr/local$dir" <<'PY'
+import site, sys
+assert sys.argv[1] in site.getsitepackages(), f"{sys.argv[1]} is not in {site.getsitepackages()}"
+PY
+  SPECDEN_MODELS="$tmp/prefix/share/specden/models" PYTHONPATH="$(dirname "$module")" /usr/bin/python3 -c \
+    "import specden, numpy as np; assert specden.denoise(np.full((8, 8, 3), 0.5, np.float32), mode='mc').shape == (8, 8, 3)"
+fi

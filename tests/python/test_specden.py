@@ -46,8 +46,10 @@ def merged(inputs):
 def test_equals_the_cpp_library_on_the_fixture(inputs, merged):
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "out.exr")
+        # The command has its own sanitizer runtime in the sanitizer build: no preload.
+        env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
         subprocess.run([CLI, FIXTURE, "--denoise:precision=fp32", "-o:datatype=float", out],
-                       check=True, capture_output=True)
+                       check=True, capture_output=True, env=env)
         want = channels(out, ["R", "G", "B"])
     assert merged.dtype == np.float32 and merged.shape == inputs["color"].shape
     np.testing.assert_array_equal(merged, want)
