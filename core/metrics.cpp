@@ -109,4 +109,62 @@ double relative_mse(const ImageView& x, const ImageView& reference, float exposu
     return sum / (double(x.width) * x.height * 3);
 }
 
+namespace {
+
+/// Channel `c` of a packed image minus its separable Gaussian blur.
+std::vector<double> high_pass(const std::vector<float>& img, int w, int h, int channels, int c, double sigma)
+{
+    const int radius = int(std::ceil(3 * sigma));
+    std::vector<double> k(size_t(2 * radius + 1));
+    double sum = 0;
+    for (int i = -radius; i <= radius; ++i) sum += k[size_t(i + radius)] = std::exp(-0.5 * i * i / (sigma * sigma));
+    for (double& v : k) v /= sum;
+    const size_t n = size_t(w) * h;
+    std::vector<double> y(n), tmp(n), blur(n);
+    for (size_t p = 0; p < n; ++p) y[p] = img[p * size_t(channels) + size_t(c)];
+    auto clamp = [](int v, int hi) { return v < 0 ? 0 : v >= hi ? hi - 1 : v; };
+    for (int r = 0; r < h; ++r)
+        for (int x = 0; x < w; ++x) {
+            double s = 0;
+            for (int i = -radius; i <= radius; ++i) s += k[size_t(i + radius)] * y[size_t(r) * w + clamp(x + i, w)];
+            tmp[size_t(r) * w + x] = s;
+        }
+    for (int r = 0; r < h; ++r)
+        for (int x = 0; x < w; ++x) {
+            double s = 0;
+            for (int i = -radius; i <= radius; ++i) s += k[size_t(i + radius)] * tmp[size_t(clamp(r + i, h)) * w + x];
+            blur[size_t(r) * w + x] = s;
+        }
+    for (size_t p = 0; p < n; ++p) y[p] -= blur[p];
+    return y;
+}
+
+}  // namespace
+
+DetailScores detail_scores(const std::vector<float>& a, const std::vector<float>& b, int width, int height,
+                           int channels, int c, double sigma)
+{
+    const std::vector<double> ha = high_pass(a, width, height, channels, c, sigma);
+    const std::vector<double> hb = high_pass(b, width, height, channels, c, sigma);
+    double ea = 0, eb = 0, ma = 0, mb = 0;
+    for (size_t p = 0; p < ha.size(); ++p) {
+        ea += ha[p] * ha[p];
+        eb += hb[p] * hb[p];
+        ma += ha[p];
+        mb += hb[p];
+    }
+    ma /= double(ha.size());
+    mb /= double(hb.size());
+    double cov = 0, va = 0, vb = 0;
+    for (size_t p = 0; p < ha.size(); ++p) {
+        cov += (ha[p] - ma) * (hb[p] - mb);
+        va += (ha[p] - ma) * (ha[p] - ma);
+        vb += (hb[p] - mb) * (hb[p] - mb);
+    }
+    DetailScores s;
+    s.energy_ratio = eb > 0 ? ea / eb : (ea > 0 ? INFINITY : 1.0);
+    s.correlation = va > 0 && vb > 0 ? cov / std::sqrt(va * vb) : 0.0;
+    return s;
+}
+
 }  // namespace specden::core

@@ -29,4 +29,16 @@ double relative_mse(const ImageView& x, const ImageView& reference, float exposu
 /// Mean squared difference of channel `c` only, of packed images of `channels`.
 double channel_mse(const std::vector<float>& a, const std::vector<float>& b, int channels, int c);
 
+/// Fine detail kept: the high-pass of an image's display luminance (Y minus its
+/// Gaussian blur with sigma 2 px, edges clamped) against the reference's.
+/// energy_ratio = sum(hp^2) / sum(hp_ref^2): 1 keeps the reference's texture
+/// energy, below 1 blurs it away, above 1 adds noise or sharpening. correlation is
+/// Pearson's r of the two high-pass images: whether the detail is in the right place.
+struct DetailScores {
+    double energy_ratio = 0, correlation = 0;
+};
+/// `a`, `b`: packed images of `channels`; channel `c` is the luminance.
+DetailScores detail_scores(const std::vector<float>& a, const std::vector<float>& b, int width, int height,
+                           int channels, int c, double sigma = 2.0);
+
 }  // namespace specden::core

@@ -43,6 +43,9 @@ MetricRow measure(const std::string& section, const std::string& name, std::vect
     yuv.yuv_from_working(ImageView::packed(a.data(), w, h, 3));
     yuv.yuv_from_working(ImageView::packed(b.data(), w, h, 3));
     r.luma_mse = core::channel_mse(a, b, 3, 0);
+    const core::DetailScores detail = core::detail_scores(a, b, w, h, 3, 0);
+    r.detail_energy = detail.energy_ratio;
+    r.detail_corr = detail.correlation;
     r.chroma_mse = 0.5 * (core::channel_mse(a, b, 3, 1) + core::channel_mse(a, b, 3, 2));
     return r;
 }
@@ -196,9 +199,12 @@ std::vector<MetricRow> average_rows(const std::vector<std::vector<MetricRow>>& p
             m.luma_mse += rows[r].luma_mse;
             m.chroma_mse += rows[r].chroma_mse;
             m.rel_mse += rows[r].rel_mse;
+            m.detail_energy += rows[r].detail_energy;
+            m.detail_corr += rows[r].detail_corr;
         }
         const double n = double(per_image.size());
         m.mse /= n, m.psnr /= n, m.ssim /= n, m.luma_mse /= n, m.chroma_mse /= n, m.rel_mse /= n;
+        m.detail_energy /= n, m.detail_corr /= n;
     }
     return mean;
 }
@@ -209,23 +215,25 @@ std::string format_eval(const std::vector<EvalGroup>& groups, const std::string&
     if (format == "md") {
         for (const EvalGroup& g : groups) {
             out += "### " + g.label + " (" + std::to_string(g.images) + " images)\n\n";
-            out += "| | output | MSE | PSNR | SSIM | L MSE | C MSE | relMSE |\n";
-            out += "|---|---|---|---|---|---|---|---|\n";
+            out += "| | output | MSE | PSNR | SSIM | L MSE | C MSE | relMSE | detail energy | detail corr |\n";
+            out += "|---|---|---|---|---|---|---|---|---|---|\n";
             for (const MetricRow& r : g.mean)
                 out += "| " + r.section + " | " + r.name + " | " + number(r.mse, 3) + " | " +
                        number(r.psnr, 3) + " | " + number(r.ssim, 3) + " | " +
                        number(r.luma_mse, 3) + " | " + number(r.chroma_mse, 3) + " | " +
-                       number(r.rel_mse, 4) + " |\n";
+                       number(r.rel_mse, 4) + " | " + number(r.detail_energy, 3) + " | " +
+                       number(r.detail_corr, 3) + " |\n";
             out += "\n";
         }
     } else if (format == "csv") {
-        out = "group,images,section,output,mse,psnr,ssim,luma_mse,chroma_mse,rel_mse\n";
+        out = "group,images,section,output,mse,psnr,ssim,luma_mse,chroma_mse,rel_mse,detail_energy,detail_corr\n";
         for (const EvalGroup& g : groups)
             for (const MetricRow& r : g.mean)
                 out += g.label + "," + std::to_string(g.images) + "," + r.section + ",\"" + r.name +
                        "\"," + number(r.mse, 4) + "," + number(r.psnr, 4) + "," + number(r.ssim, 5) +
                        "," + number(r.luma_mse, 4) + "," + number(r.chroma_mse, 4) + "," +
-                       number(r.rel_mse, 5) + "\n";
+                       number(r.rel_mse, 5) + "," + number(r.detail_energy, 4) + "," +
+                       number(r.detail_corr, 4) + "\n";
     } else if (format == "json") {
         // JSON has no infinity: an infinite PSNR is the string "inf".
         auto num = [](double v, int d) { return std::isinf(v) ? "\"inf\"" : number(v, d); };
@@ -240,7 +248,8 @@ std::string format_eval(const std::vector<EvalGroup>& groups, const std::string&
                        r.name + "\",\"mse\":" + num(r.mse, 4) + ",\"psnr\":" + num(r.psnr, 4) +
                        ",\"ssim\":" + num(r.ssim, 5) + ",\"luma_mse\":" + num(r.luma_mse, 4) +
                        ",\"chroma_mse\":" + num(r.chroma_mse, 4) + ",\"rel_mse\":" +
-                       num(r.rel_mse, 5) + "}";
+                       num(r.rel_mse, 5) + ",\"detail_energy\":" + num(r.detail_energy, 4) +
+                       ",\"detail_corr\":" + num(r.detail_corr, 4) + "}";
             }
             out += "]}";
         }

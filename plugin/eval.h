@@ -19,6 +19,8 @@ struct MetricRow {
     double mse = 0, psnr = 0, ssim = 0;
     double luma_mse = 0, chroma_mse = 0;  ///< of Y and of U, V (0..255 display scale)
     double rel_mse = 0;                   ///< HDR relative MSE
+    /// Fine detail against the reference's (core::detail_scores on display Y).
+    double detail_energy = 0, detail_corr = 0;
 };
 
 /// Whether a scene folder's trailing id is among `scenes` (ids and ranges,

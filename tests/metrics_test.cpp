@@ -114,3 +114,48 @@ TEST_CASE("eval: dataset folders are discovered, filtered by scene id and groupe
     CHECK_THROWS_WITH_AS(find_eval_cases(root.string(), "ab"), doctest::Contains("\"ab\""), Error);
     fs::remove_all(root);
 }
+
+TEST_CASE("metrics: the detail scores tell kept, blurred, invented and misplaced texture apart")
+{
+    const int w = 48, h = 40;
+    // A fine grid as display luminance in channel 0 of a 3-channel image.
+    std::vector<float> grid(size_t(w) * h * 3, 0.f), flat(grid.size(), 100.f);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            grid[(size_t(y) * w + x) * 3] = ((x / 2 + y / 2) % 2) ? 160.f : 40.f;
+    const core::DetailScores same = core::detail_scores(grid, grid, w, h, 3, 0);
+    CHECK(same.energy_ratio == doctest::Approx(1.0));
+    CHECK(same.correlation == doctest::Approx(1.0));
+    CHECK(core::detail_scores(flat, grid, w, h, 3, 0).energy_ratio == doctest::Approx(0.0));
+
+    // A 3x3 box blur keeps the layout but loses most of the energy.
+    std::vector<float> blurred = grid;
+    for (int y = 1; y + 1 < h; ++y)
+        for (int x = 1; x + 1 < w; ++x) {
+            float s = 0;
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) s += grid[(size_t(y + dy) * w + x + dx) * 3];
+            blurred[(size_t(y) * w + x) * 3] = s / 9;
+        }
+    const core::DetailScores blur = core::detail_scores(blurred, grid, w, h, 3, 0);
+    CHECK(blur.energy_ratio < 0.5);
+    CHECK(blur.correlation > 0.5);  // 0.60: the grid is 2 px, the blur 3 px
+
+    // The grid inverted: all the energy, in the wrong place.
+    std::vector<float> inverted = grid;
+    for (size_t p = 0; p < inverted.size(); p += 3) inverted[p] = 200.f - grid[p];
+    const core::DetailScores inv = core::detail_scores(inverted, grid, w, h, 3, 0);
+    CHECK(inv.energy_ratio == doctest::Approx(1.0));
+    CHECK(inv.correlation == doctest::Approx(-1.0));
+
+    // Noise on top adds energy the reference does not have.
+    std::vector<float> noisy = grid;
+    uint32_t state = 1;
+    for (size_t p = 0; p < noisy.size(); p += 3) {
+        state = state * 1664525u + 1013904223u;
+        noisy[p] += float(int(state >> 24) - 128) * 0.5f;
+    }
+    const core::DetailScores noise = core::detail_scores(noisy, grid, w, h, 3, 0);
+    CHECK(noise.energy_ratio > 1.1);
+    CHECK(noise.correlation < 0.99);
+}
