@@ -188,10 +188,12 @@ std::vector<EvalCase> find_eval_cases(const std::string& dir, const std::string&
 std::vector<MetricRow> average_rows(const std::vector<std::vector<MetricRow>>& per_image)
 {
     SPECDEN_CHECK(!per_image.empty());
-    std::vector<MetricRow> mean = per_image.front();
+    std::vector<MetricRow> mean(per_image.front().size());
     for (size_t r = 0; r < mean.size(); ++r) {
+        // A fresh row, so that every metric starts at 0, those added later included.
         MetricRow& m = mean[r];
-        m.mse = m.psnr = m.ssim = m.luma_mse = m.chroma_mse = m.rel_mse = 0;
+        m.section = per_image.front()[r].section;
+        m.name = per_image.front()[r].name;
         for (const auto& rows : per_image) {
             m.mse += rows[r].mse;
             m.psnr += rows[r].psnr;

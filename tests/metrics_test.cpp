@@ -64,6 +64,20 @@ TEST_CASE("eval: the reference against itself is exact - rows follow Table 1 - f
     CHECK(rows[8].name == "SRd.color + MC.L");
     CHECK(rows[3].mse == rows[8].mse);
 
+    // The reference against itself keeps all its detail, and averaging two images
+    // gives each metric's mean (every field, those added later too).
+    CHECK(self[0].detail_energy == doctest::Approx(1.0));
+    CHECK(self[0].detail_corr == doctest::Approx(1.0));
+    const std::vector<MetricRow> both = average_rows({self, rows});
+    for (size_t r = 0; r < both.size(); ++r) {
+        CAPTURE(both[r].name);
+        CHECK(both[r].mse == doctest::Approx((self[r].mse + rows[r].mse) / 2));
+        CHECK(both[r].chroma_mse == doctest::Approx((self[r].chroma_mse + rows[r].chroma_mse) / 2));
+        CHECK(both[r].detail_energy == doctest::Approx((self[r].detail_energy + rows[r].detail_energy) / 2));
+        CHECK(both[r].detail_corr == doctest::Approx((self[r].detail_corr + rows[r].detail_corr) / 2));
+        CHECK(both[r].detail_corr <= 1.0);
+    }
+
     std::vector<EvalGroup> groups{{"16 spp", 1, average_rows({self})}};
     const std::string md = format_eval(groups, "md");
     CHECK(md.find("| noisy input | 0.000 | inf | 1.000 |") != std::string::npos);
