@@ -7,6 +7,7 @@ add_executable(specden_tests
   reference/naive.cpp
   arena_planner_test.cpp
   dataset_test.cpp
+  grey_test.cpp
   layers_test.cpp
   sequence_test.cpp
   denoise_test.cpp
