@@ -23,6 +23,9 @@ if [ -n "$module" ]; then
 import site, sys
 assert sys.argv[1] in site.getsitepackages(), f"{sys.argv[1]} is not in {site.getsitepackages()}"
 PY
-  SPECDEN_MODELS="$tmp/prefix/share/specden/models" PYTHONPATH="$(dirname "$module")" /usr/bin/python3 -c \
+  preload=()
+  # A sanitizer build's module takes the runtime as a shared library (plugin/python).
+  [ -n "$flags" ] && preload=(LD_PRELOAD="$("$cxx" -print-file-name=libclang_rt.asan-x86_64.so)" ASAN_OPTIONS=detect_leaks=0)
+  env "${preload[@]}" SPECDEN_MODELS="$tmp/prefix/share/specden/models" PYTHONPATH="$(dirname "$module")" /usr/bin/python3 -c \
     "import specden, numpy as np; assert specden.denoise(np.full((8, 8, 3), 0.5, np.float32), mode='mc').shape == (8, 8, 3)"
 fi
