@@ -87,7 +87,7 @@ TEST_CASE("grey: an input with R = G = B and a grey albedo comes out with little
     OIIO::ImageBuf out;
     REQUIRE_MESSAGE(denoise(out, src, {}, fp32()), out.geterror());
     const Spread shipped = channel_spread(out);
-    // Measured on the shipped models: mean 0.146, 99th percentile 0.419 on this dark,
+    // Measured on the shipped models: mean 0.113, 99th percentile 0.349 on this dark,
     // glassy crop (the issue's target, 0.01 and 0.05, is not reached yet: see README).
     MESSAGE("R = G = B input: output spread mean ", shipped.mean, ", p99 ", shipped.p99);
     CHECK(shipped.mean < 0.17);
@@ -114,7 +114,7 @@ TEST_CASE("grey: on a crop of a grey scene the output's chroma error is at most 
         return measure_image("output", out, ref, config).chroma_mse / noisy_chroma;
     };
     const double shipped = chroma_ratio(fp32());
-    MESSAGE("grey crop: output chroma MSE / noisy = ", shipped);  // measured 0.079
+    MESSAGE("grey crop: output chroma MSE / noisy = ", shipped);  // measured 0.055
     CHECK(shipped <= 0.1);
     CHECK_FALSE(chroma_ratio(fp32(untrained_model())) <= 0.1);
 }
