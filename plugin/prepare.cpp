@@ -124,10 +124,13 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
 
     // Explicit colour channels need no layer unless one was asked for; AOVs are
     // then still looked for in the only layer, if there is one.
-    const std::string layer =
-        aux.color_channels.empty() || !aux.input_layer.empty()
-            ? choose_layer(color.spec(), aux.input_layer, color_name)
-            : (colour_layers(color.spec()).size() == 1 ? colour_layers(color.spec())[0] : std::string());
+    std::string layer;
+    if (aux.color_channels.empty() || !aux.input_layer.empty()) {
+        layer = choose_layer(color.spec(), aux.input_layer, color_name);
+    } else {
+        const std::vector<std::string> layers = colour_layers(color.spec());
+        if (layers.size() == 1) layer = layers[0];
+    }
     auto find = [&](AovKind kind, const OIIO::ImageBuf& given, const std::string& names,
                     std::vector<float>& out) {
         const OIIO::ImageBuf& src = given.initialized() ? given : color;

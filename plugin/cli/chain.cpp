@@ -339,10 +339,7 @@ Chain parse_chain(const std::vector<std::string>& args)
         }
         const auto colon = a.find(':');
         const std::string name = a.substr(0, colon);
-        const Command* cmd = nullptr;
-        for (const auto& c : commands())
-            if (c.name == name)
-                cmd = &c;
+        const Command* cmd = find_command(name);
         if (!cmd)
             SPECDEN_ERROR("unknown command \"", name, "\" (see specden --help)");
         Step step{cmd->name, {}, parse_modifiers(*cmd, colon == std::string::npos ? "" : a.substr(colon + 1))};

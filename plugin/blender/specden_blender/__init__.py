@@ -79,10 +79,23 @@ class SpecdenPreferences(bpy.types.AddonPreferences):
         col.prop(self, "module_folder")
 
 
-def _denoise_file(context, path, layer, camera, progress=None, cancel=None):
-    """Denoises one multilayer EXR; returns (rgba float32 H x W x 4 top row first, spec, image buffer)."""
+_denoisers = {}  # one per setting: an animation loads the models once, not per frame
+
+
+def _denoiser(context):
     specden = _module(context)
-    d = specden.Denoiser(**_denoiser_options(context))
+    options = _denoiser_options(context)
+    key = tuple(sorted(options.items()))
+    if key not in _denoisers:
+        _denoisers.clear()  # the preferences changed: free the old networks
+        _denoisers[key] = specden.Denoiser(**options)
+    return _denoisers[key]
+
+
+def _denoise_file(context, path, layer, camera, progress=None):
+    """Denoises one view layer of a multilayer EXR; returns (RGB float32 H x W x 3,
+    top row first, and the frame's passes from passes.read_layer)."""
+    d = _denoiser(context)
     frame = passes.read_layer(path, layer)
     missing = [name for name in d.inputs if frame.get(name) is None]
     if missing:
@@ -319,6 +332,7 @@ def register():
 
 
 def unregister():
+    _denoisers.clear()
     for name, fn in _handlers:
         handlers = getattr(bpy.app.handlers, name)
         if fn in handlers:
