@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// bench_inference: whole-network throughput of srd and balanced at 720p and 4K, in
+// bench_inference: whole-network throughput of srd, balanced and fast at 720p and 4K, in
 // fp32 and bf16, as ratios to one large 3x3 oneDNN convolution timed in the same run.
 //
 // Each case runs in a child process (this program re-executed with --case), so the
@@ -217,7 +217,7 @@ int main(int argc, char** argv)
     }
     struct Row { std::string line; double ratio; };
     std::vector<Row> rows;
-    for (const char* net : {"srd", "balanced"})
+    for (const char* net : {"srd", "balanced", "fast"})
         for (auto size : {std::pair{1280, 720}, std::pair{3840, 2160}})
             for (const auto& p : precisions) {
                 Case c{net, p, size.first, size.second};
@@ -245,6 +245,17 @@ int main(int argc, char** argv)
                     json_number(r.line, "peak_rss_mib"));
     for (const auto& [p, g] : peak)
         std::printf("\nsingle 3x3 conv peak (64->64 ch, 1280x720) %s: %.1f GFLOP/s", p.c_str(), g);
+    // The preview network's point: its frame time against srd's, same run.
+    for (const auto& p : precisions) {
+        double srd_ms = 0, fast_ms = 0;
+        for (const Row& r : rows) {
+            const std::string name = json_string(r.line, "case");
+            if (name == "srd_720p_" + p) srd_ms = json_number(r.line, "ms");
+            if (name == "fast_720p_" + p) fast_ms = json_number(r.line, "ms");
+        }
+        if (srd_ms > 0 && fast_ms > 0)
+            std::printf("\nfast / srd at 1280x720 %s: %.0f / %.0f ms = %.2f", p.c_str(), fast_ms, srd_ms, fast_ms / srd_ms);
+    }
     std::printf("\n");
     return 0;
 }

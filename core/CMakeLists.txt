@@ -4,6 +4,7 @@ add_library(specden_core STATIC
   arena_planner.cpp
   atomic_file.cpp
   conv.cpp
+  demodulation.cpp
   engine.cpp
   features.cpp
   image_stats.cpp

@@ -19,12 +19,13 @@ std::string Features::to_string() const
     add(albedo, "albedo");
     add(normal, "normal");
     add(depth, "depth");
+    add(variance, "variance");
     return s;
 }
 
 Features Features::parse(const std::string& text)
 {
-    Features f{false, false, false, false};
+    Features f{false, false, false, false, false};
     std::stringstream ss(text);
     std::string item;
     while (std::getline(ss, item, ',')) {
@@ -32,7 +33,8 @@ Features Features::parse(const std::string& text)
         else if (item == "albedo") f.albedo = true;
         else if (item == "normal") f.normal = true;
         else if (item == "depth") f.depth = true;
-        else SPECDEN_ERROR("unknown input feature \"", item, "\" (expected color, albedo, normal, depth)");
+        else if (item == "variance") f.variance = true;
+        else SPECDEN_ERROR("unknown input feature \"", item, "\" (expected color, albedo, normal, depth, variance)");
     }
     if (!f.color)
         SPECDEN_ERROR("input features \"", text, "\" lack \"color\", which every network needs");

@@ -6,23 +6,29 @@
 
 namespace specden::core {
 
-/// Input channel order: colour (3), albedo (3), normal (3), depth (1).
+/// Input channel order: colour (3), albedo (3), normal (3), depth (1), variance (3).
 struct Features {
     bool color = true;
     bool albedo = false;
     bool normal = false;
     bool depth = false;
+    /// The noise of the pixel mean, sqrt(per-sample variance / spp), per channel of
+    /// the renderer's variance AOV (pbrt-v4 writes it in CIE XYZ). Last, so that a
+    /// network without it is a network with it whose extra inputs weigh 0.
+    bool variance = false;
 
-    int channels() const { return 3 * color + 3 * albedo + 3 * normal + depth; }
+    int channels() const { return 3 * color + 3 * albedo + 3 * normal + depth + 3 * variance; }
     /// "color,albedo,normal,depth" style, the form stored in weights metadata.
     std::string to_string() const;
     /// Throws specden::Error naming an unknown feature.
     static Features parse(const std::string& text);
-    static Features all() { return {true, true, true, true}; }
+    /// Colour, albedo, normal and depth: the AOVs that renderers write (not variance).
+    static Features all() { return {true, true, true, true, false}; }
 
     bool operator==(const Features& o) const
     {
-        return color == o.color && albedo == o.albedo && normal == o.normal && depth == o.depth;
+        return color == o.color && albedo == o.albedo && normal == o.normal && depth == o.depth &&
+               variance == o.variance;
     }
 };
 

@@ -41,6 +41,7 @@ void InputProcess::set_images(const InputImages& images, const InputScale& scale
     need(images.albedo, f.albedo, "albedo", 3);
     need(images.normal, f.normal, "normal", 3);
     need(images.depth, f.depth, "depth", 1);
+    need(images.variance, f.variance, "variance", 3);
     m_images = images;
     m_scale = scale;
 }
@@ -66,7 +67,7 @@ void InputProcess::execute(Engine&)
         // each channel block is 16 contiguous values to convert and store.
         const int cp = d.channels;
         std::vector<float> row(size_t(d.width) * cp);
-        std::vector<float> color(size_t(d.width) * 3);
+        std::vector<float> color(size_t(d.width) * 3), noise(f.variance ? size_t(d.width) * 3 : 0);
 #pragma omp for schedule(static)
         for (int ty = 0; ty < d.height; ++ty) {
             const int y = m_src_y + ty;
@@ -79,6 +80,15 @@ void InputProcess::execute(Engine&)
                         color[size_t(tx - x0) * 3 + i] = finite_or_zero(p[i]) * m_scale.exposure;
                 }
                 m_transfer.forward_n(color.data(), n * 3);
+                if (f.variance) {
+                    // The noise level in the units the network sees colour in.
+                    for (int tx = x0; tx < x1; ++tx) {
+                        const float* p = m_images.variance.at(m_src_x + tx, y);
+                        for (int i = 0; i < 3; ++i)
+                            noise[size_t(tx - x0) * 3 + i] = std::max(finite_or_zero(p[i]), 0.f) * m_scale.exposure;
+                    }
+                    m_transfer.forward_n(noise.data(), n * 3);
+                }
                 for (int tx = x0; tx < x1; ++tx) {
                     const int x = m_src_x + tx;
                     float* v = &row[size_t(tx) * cp];
@@ -97,6 +107,9 @@ void InputProcess::execute(Engine&)
                     }
                     if (f.depth)
                         v[c++] = clamp01(finite_or_zero(*m_images.depth.at(x, y)) * m_scale.depth_scale);
+                    if (f.variance)
+                        for (int i = 0; i < 3; ++i)
+                            v[c++] = noise[size_t(tx - x0) * 3 + i];
                 }
             }
             for (int cb = 0; cb < cp; cb += d.block)

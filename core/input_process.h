@@ -15,6 +15,9 @@ struct InputImages {
     ImageView albedo;  ///< RGB
     ImageView normal;  ///< XYZ in [-1, 1]
     ImageView depth;   ///< 1 channel, scene units, 0 where nothing was hit
+    /// Noise of the pixel mean, sqrt(per-sample variance / spp), 3 channels in the
+    /// renderer's variance space; it goes through exposure and transfer as colour does.
+    ImageView variance;
 };
 
 /// Per-image constants shared by every tile.

@@ -31,6 +31,11 @@ Model Model::from_weights(Weights weights)
         SPECDEN_ERROR(src, ": ", msg);
     }
     m.m_trained = weights.meta("trained") == "true";
+    const auto demod_it = weights.metadata.find("albedo_demodulation");
+    const std::string demod = demod_it == weights.metadata.end() ? "" : demod_it->second;
+    if (demod != "" && demod != "true" && demod != "false")
+        SPECDEN_ERROR(src, ": albedo_demodulation \"", demod, "\", expected \"true\" or \"false\"");
+    m.m_demodulates = demod == "true";
 
     std::set<std::string> expected;
     for (const auto& layer : m.m_net.conv_layers(m.m_features.channels())) {
@@ -77,6 +82,48 @@ Model Model::untrained(const UNetDesc& net, const Features& features, TransferKi
                   {"trained", "false"},
                   {"provenance", "untrained: He-normal initialisation, seed " +
                                      std::to_string(seed) + "; not fit to any data"}};
+    return from_weights(std::move(w));
+}
+
+Model Model::with_features(const Features& features) const
+{
+    const Features& f = m_features;
+    if ((f.albedo && !features.albedo) || (f.normal && !features.normal) || (f.depth && !features.depth) ||
+        (f.variance && !features.variance))
+        SPECDEN_ERROR(source(), ": features ", features.to_string(), " drop some of the model's own (",
+                      f.to_string(), ")");
+    // Where each old input channel goes among the new ones (both in feature order).
+    std::vector<int> moved;
+    int at = 0;
+    const bool old_has[] = {f.color, f.albedo, f.normal, f.depth, f.variance};
+    const bool new_has[] = {features.color, features.albedo, features.normal, features.depth, features.variance};
+    const int width[] = {3, 3, 3, 1, 3};
+    for (int k = 0; k < 5; ++k) {
+        if (old_has[k])
+            for (int c = 0; c < width[k]; ++c) moved.push_back(at + c);
+        if (new_has[k]) at += width[k];
+    }
+    const int old_in = f.channels(), new_in = features.channels();
+    Weights w = m_weights;
+    const auto old_layers = m_net.conv_layers(old_in), new_layers = m_net.conv_layers(new_in);
+    for (size_t l = 0; l < old_layers.size(); ++l) {
+        const int a = old_layers[l].in_channels, b = new_layers[l].in_channels;
+        if (a == b) continue;
+        // The input comes last in a layer's concatenation (after the decoder's).
+        const int prefix = a - old_in;
+        const int out = old_layers[l].out_channels;
+        WeightTensor& t = w.tensors.at(old_layers[l].name + ".weight");
+        std::vector<float> v(size_t(out) * b * 9, 0.f);
+        for (int o = 0; o < out; ++o)
+            for (int i = 0; i < a; ++i) {
+                const int j = i < prefix ? i : prefix + moved[size_t(i - prefix)];
+                std::copy_n(&t.values[(size_t(o) * a + i) * 9], 9, &v[(size_t(o) * b + j) * 9]);
+            }
+        t = WeightTensor{{out, b, 3, 3}, std::move(v)};
+    }
+    w.metadata["features"] = features.to_string();
+    w.metadata["provenance"] = w.metadata["provenance"] + "; then widened to features " + features.to_string() +
+                               " (new inputs weighted 0)";
     return from_weights(std::move(w));
 }
 

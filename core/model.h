@@ -14,7 +14,8 @@ namespace specden::core {
 /// Weights files written by specden carry, in __metadata__ (all strings, as
 /// safetensors requires): "format" = "specden.unet", "format_version" = "1",
 /// "network" (UNetDesc JSON), "features", "transfer", "trained" ("true"/"false") and
-/// "provenance" (free text: dataset, steps, loss, scores, or how it was initialised).
+/// "provenance" (free text: dataset, steps, loss, scores, or how it was initialised),
+/// and optionally "albedo_demodulation" ("true": the network sees colour ÷ albedo).
 class Model {
 public:
     static constexpr const char* format_name = "specden.unet";
@@ -27,6 +28,10 @@ public:
     /// He-initialised weights (fixed seed, so reproducible), marked untrained.
     static Model untrained(const UNetDesc& net, const Features& features, TransferKind transfer,
                            uint32_t seed);
+    /// This model taking `features`, a superset of its own: the layers that read the
+    /// input get zero weights for the new channels, so the result computes exactly
+    /// what this model does until training gives the new features weight.
+    Model with_features(const Features& features) const;
 
     const UNetDesc& net() const { return m_net; }
     const Features& features() const { return m_features; }
@@ -34,6 +39,16 @@ public:
     const Weights& weights() const { return m_weights; }
     Weights& weights() { return m_weights; }
     bool trained() const { return m_trained; }
+    /// True when the network denoises colour ÷ albedo (see demodulation.h); it then
+    /// needs an albedo image even if it does not take albedo as a feature.
+    bool demodulates() const { return m_demodulates; }
+    /// The images a run needs: the features, plus albedo for demodulation.
+    Features images_needed() const
+    {
+        Features f = m_features;
+        f.albedo |= m_demodulates;
+        return f;
+    }
     const std::string& source() const { return m_weights.source; }
 
 private:
@@ -41,6 +56,7 @@ private:
     Features m_features;
     TransferKind m_transfer = TransferKind::PU;
     bool m_trained = false;
+    bool m_demodulates = false;
     Weights m_weights;
 };
 

@@ -27,11 +27,26 @@ UNetDesc UNetDesc::balanced()
     return d;
 }
 
+UNetDesc UNetDesc::fast()
+{
+    // srd's five levels (so the same receptive field) at a quarter of its FLOPs per
+    // pixel. Full resolution dominates the cost, so those layers get 16 channels,
+    // one oneDNN block; the coarse levels keep more.
+    UNetDesc d;
+    d.name = "fast";
+    d.enc_channels = {16, 16, 32, 32, 48};
+    d.dec_channels = {32, 32, 16, 16, 16};
+    d.activation = Activation::LeakyReLU;
+    d.slope = 0.1f;
+    return d;
+}
+
 UNetDesc UNetDesc::by_name(const std::string& name)
 {
     if (name == "srd") return srd();
     if (name == "balanced") return balanced();
-    SPECDEN_ERROR("unknown network \"", name, "\" (expected srd or balanced)");
+    if (name == "fast") return fast();
+    SPECDEN_ERROR("unknown network \"", name, "\" (expected srd, balanced or fast)");
 }
 
 void UNetDesc::validate() const

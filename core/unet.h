@@ -30,7 +30,9 @@ struct UNetDesc {
     static UNetDesc srd();
     /// A general Monte Carlo denoiser shaped like Open Image Denoise's default U-Net.
     static UNetDesc balanced();
-    /// "srd" or "balanced"; throws specden::Error for other names.
+    /// A preview network with a quarter of srd's FLOPs per pixel (mode "fast").
+    static UNetDesc fast();
+    /// "srd", "balanced" or "fast"; throws specden::Error for other names.
     static UNetDesc by_name(const std::string& name);
 
     int levels() const { return int(enc_channels.size()); }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "unet_filter.h"
 
+#include "demodulation.h"
 #include "error.h"
 
 #include <cmath>
@@ -36,6 +37,7 @@ std::string FilterReport::summary() const
     s << "precision " << name_of(dtype) << ", exposure " << exposure << ", " << tile_count
       << (tile_count == 1 ? " tile" : " tiles") << " of " << tile_width << "x" << tile_height
       << " (overlap " << overlap_px << " px), arena " << (arena_bytes >> 20) << " MiB";
+    if (demodulated) s << ", colour demodulated by the albedo";
     for (const std::string& k : kernels)
         s << "\n  " << k;
     return s.str();
@@ -92,12 +94,21 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     report.dtype = m_dtype;
     const Features& f = m_model.features();
     report.color_non_finite = count_non_finite(in.color);
-    if (f.albedo && !in.albedo.empty()) report.albedo_non_finite = count_non_finite(in.albedo);
+    report.demodulated = m_model.demodulates();
+    if ((f.albedo || report.demodulated) && !in.albedo.empty()) report.albedo_non_finite = count_non_finite(in.albedo);
     if (f.normal && !in.normal.empty()) report.normal_non_finite = count_non_finite(in.normal);
     if (f.depth && !in.depth.empty()) report.depth_non_finite = count_non_finite(in.depth);
+    if (f.variance && !in.variance.empty()) report.variance_non_finite = count_non_finite(in.variance);
 
+    // A demodulating network sees colour ÷ albedo everywhere, exposure included.
+    InputImages net_in = in;
+    std::vector<float> demod;
+    if (m_model.demodulates()) {
+        demod = demodulated(in.color, in.albedo);
+        net_in.color = ImageView::packed(demod.data(), width, height, 3);
+    }
     InputScale scale;
-    scale.exposure = m_options.exposure > 0 ? m_options.exposure : auto_exposure(in.color);
+    scale.exposure = m_options.exposure > 0 ? m_options.exposure : auto_exposure(net_in.color);
     if (!std::isfinite(scale.exposure) || scale.exposure <= 0)
         SPECDEN_ERROR("exposure ", scale.exposure, " is not a positive finite number");
     if (f.depth && !in.depth.empty()) {
@@ -121,11 +132,11 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     std::vector<float> staging;
     ImageView dst = out;
     if (overlaps(out, in.color) || overlaps(out, in.albedo) || overlaps(out, in.normal) ||
-        overlaps(out, in.depth)) {
+        overlaps(out, in.depth) || overlaps(out, in.variance)) {
         staging.resize(size_t(width) * height * 3);
         dst = ImageView::packed(staging.data(), width, height, 3);
     }
-    net.input().set_images(in, scale);
+    net.input().set_images(net_in, scale);
     net.output().set_image(dst, scale.exposure);
     for (size_t i = 0; i < tiles.tiles.size(); ++i) {
         const Tile& t = tiles.tiles[i];
@@ -136,6 +147,7 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
         if (report && !report(int(i + 1), int(tiles.tiles.size())))
             throw Cancelled();
     }
+    if (m_model.demodulates()) remodulate(dst, in.albedo);
     if (!staging.empty())
         for (int y = 0; y < height; ++y)
             for (int x = 0; x < width; ++x)

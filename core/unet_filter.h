@@ -35,18 +35,20 @@ struct FilterOptions {
 struct FilterReport {
     DataType dtype = DataType::F32;
     float exposure = 1.f;
+    bool demodulated = false;  ///< the network saw colour ÷ albedo
     int tile_width = 0, tile_height = 0, tile_count = 0, overlap_px = 0;
     size_t arena_bytes = 0;
     double flops = 0;           ///< logical FLOPs of all tiles (includes overlap)
     double executed_flops = 0;  ///< FLOPs of the padded channels the kernels ran
-    NonFiniteCount color_non_finite, albedo_non_finite, normal_non_finite, depth_non_finite;
+    NonFiniteCount color_non_finite, albedo_non_finite, normal_non_finite, depth_non_finite,
+        variance_non_finite;
     /// Distinct implementations per op kind, e.g. "conv: brg:avx512_core_bf16 (16)".
     std::vector<std::string> kernels;
 
     int64_t non_finite_total() const
     {
         return color_non_finite.total() + albedo_non_finite.total() +
-               normal_non_finite.total() + depth_non_finite.total();
+               normal_non_finite.total() + depth_non_finite.total() + variance_non_finite.total();
     }
     /// One paragraph for logs and --info.
     std::string summary() const;

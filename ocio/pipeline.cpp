@@ -16,28 +16,32 @@ const char* name_of(Mode m)
     case Mode::KeepLuma: return "keep-luma";
     case Mode::ExternalLuma: return "external-luma";
     case Mode::Single: return "single";
+    case Mode::Fast: return "fast";
     }
     return "?";
 }
 
 Mode parse_mode(const std::string& text)
 {
-    for (Mode m : {Mode::SRd, Mode::MC, Mode::Merged, Mode::KeepLuma, Mode::ExternalLuma, Mode::Single})
+    for (Mode m : {Mode::SRd, Mode::MC, Mode::Merged, Mode::KeepLuma, Mode::ExternalLuma, Mode::Single, Mode::Fast})
         if (text == name_of(m))
             return m;
-    SPECDEN_ERROR("unknown mode \"", text, "\" (expected srd, mc, merged, keep-luma, external-luma or single)");
+    SPECDEN_ERROR("unknown mode \"", text, "\" (expected srd, mc, merged, keep-luma, external-luma, single or fast)");
 }
 
-bool needs_srd(Mode m) { return m != Mode::MC && m != Mode::Single; }
+bool needs_srd(Mode m) { return m != Mode::MC && m != Mode::Single && m != Mode::Fast; }
 bool needs_mc(Mode m) { return m == Mode::MC || m == Mode::Merged; }
 bool needs_single(Mode m) { return m == Mode::Single; }
+bool needs_fast(Mode m) { return m == Mode::Fast; }
 
 std::string PipelineReport::summary() const
 {
     std::string s;
+    if (!srd_choice.empty()) s += "srd weights: " + srd_choice + "\n";
     if (srd) s += "srd: " + srd->summary();
     if (mc) s += (s.empty() ? "" : "\n") + std::string("mc: ") + mc->summary();
     if (single) s += (s.empty() ? "" : "\n") + std::string("single: ") + single->summary();
+    if (fast) s += (s.empty() ? "" : "\n") + std::string("fast: ") + fast->summary();
     if (merge_fallbacks > 0)
         s += (s.empty() ? "" : "\n") + std::string("merge: ") + std::to_string(merge_fallbacks) +
              " pixels took the luminance source's colour (their chrominance image's luminance is near 0)";
@@ -51,17 +55,22 @@ Pipeline::Pipeline(PipelineModels models, const PipelineOptions& options)
     if (models.srd) m_srd = std::make_unique<core::UNetFilter>(std::move(*models.srd), options.filter);
     if (models.mc) m_mc = std::make_unique<core::UNetFilter>(std::move(*models.mc), options.filter);
     if (models.single) m_single = std::make_unique<core::UNetFilter>(std::move(*models.single), options.filter);
+    if (models.srd_variance)
+        m_srd_variance = std::make_unique<core::UNetFilter>(std::move(*models.srd_variance), options.filter);
+    if (models.fast) m_fast = std::make_unique<core::UNetFilter>(std::move(*models.fast), options.filter);
 }
 
 core::Features Pipeline::features() const
 {
     core::Features f{true, false, false, false};
-    for (const core::UNetFilter* filter : {srd(), mc(), single()})
+    for (const core::UNetFilter* filter : {srd(), mc(), single(), fast(), srd_variance()})
         if (filter) {
-            const core::Features& m = filter->model().features();
+            const core::Features m = filter->model().images_needed();
             f.albedo |= m.albedo;
             f.normal |= m.normal;
             f.depth |= m.depth;
+            // Only the variance model's variance is optional (see srd_for).
+            f.variance |= m.variance && filter != srd_variance();
         }
     return f;
 }
@@ -85,6 +94,17 @@ core::FilterReport Pipeline::execute(std::unique_ptr<core::UNetFilter>& f, const
     return require(f, name, mode).execute(in, dst, nthreads, tiles);
 }
 
+std::unique_ptr<core::UNetFilter>& Pipeline::srd_for(const core::InputImages& in, std::string& why)
+{
+    if (!m_srd_variance) return m_srd;
+    if (!in.variance.empty() || !m_srd) {
+        why = m_srd_variance->model().source() + " (the render has variance, which this model takes)";
+        return m_srd_variance;
+    }
+    why = m_srd->model().source() + " (the render has no variance channels, so the model without them)";
+    return m_srd;
+}
+
 PipelineReport Pipeline::run(Mode mode, const core::InputImages& in, const core::ImageView& dst,
                              const core::ImageView& external_luma, int nthreads, const Progress& progress)
 {
@@ -97,9 +117,13 @@ PipelineReport Pipeline::run(Mode mode, const core::InputImages& in, const core:
         r.single = execute(m_single, "single", mode, in, dst, nthreads, progress);
         return r;
     }
+    if (mode == Mode::Fast) {
+        r.fast = execute(m_fast, "fast", mode, in, dst, nthreads, progress);
+        return r;
+    }
     if (mode == Mode::ExternalLuma && external_luma.empty())
         SPECDEN_ERROR("mode external-luma needs a luminance image");
-    r.srd = execute(m_srd, "srd", mode, in, dst, nthreads, progress);
+    r.srd = execute(srd_for(in, r.srd_choice), "srd", mode, in, dst, nthreads, progress);
     switch (mode) {
     case Mode::Merged: {
         std::vector<float> luma(size_t(dst.width) * dst.height * 3);
@@ -119,7 +143,7 @@ PipelineReport Pipeline::run_networks(const core::InputImages& in, const core::I
                                       const core::ImageView& mc_dst, int nthreads)
 {
     PipelineReport r;
-    r.srd = execute(m_srd, "srd", Mode::SRd, in, srd_dst, nthreads, {});
+    r.srd = execute(srd_for(in, r.srd_choice), "srd", Mode::SRd, in, srd_dst, nthreads, {});
     r.mc = execute(m_mc, "mc", Mode::MC, in, mc_dst, nthreads, {});
     return r;
 }

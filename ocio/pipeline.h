@@ -18,7 +18,8 @@ namespace specden::ocio {
 /// converged. external-luma: SRd's chrominance with the luminance of an image made
 /// elsewhere (another denoiser's output). single: one all-in-one network that
 /// restores colour and luminance at once, with no second denoiser and no merge.
-enum class Mode { SRd, MC, Merged, KeepLuma, ExternalLuma, Single };
+/// fast: the preview network alone (a quarter of srd's FLOPs), for interactive use.
+enum class Mode { SRd, MC, Merged, KeepLuma, ExternalLuma, Single, Fast };
 
 const char* name_of(Mode m);
 /// Throws specden::Error naming the value and listing the modes.
@@ -26,8 +27,9 @@ Mode parse_mode(const std::string& text);
 bool needs_srd(Mode m);
 bool needs_mc(Mode m);
 bool needs_single(Mode m);
+bool needs_fast(Mode m);
 
-/// Told the network's name ("srd", "mc", "single"), tiles done and tiles in all,
+/// Told the network's name ("srd", "mc", "single", "fast"), tiles done and tiles in all,
 /// after each tile; returning false cancels the run (specden::Cancelled).
 using Progress = std::function<bool(const char*, int, int)>;
 
@@ -40,7 +42,9 @@ struct PipelineOptions {
 };
 
 struct PipelineReport {
-    std::optional<core::FilterReport> srd, mc, single;
+    std::optional<core::FilterReport> srd, mc, single, fast;
+    /// Which SRd weights ran and why (the variance model or the plain one).
+    std::string srd_choice;
     /// Pixels the merge gave the luminance source's colour (see merge_luma).
     size_t merge_fallbacks = 0;
     std::string summary() const;
@@ -48,7 +52,9 @@ struct PipelineReport {
 
 /// The networks of a pipeline; each may be absent when no mode that needs it runs.
 struct PipelineModels {
-    std::optional<core::Model> srd, mc, single;
+    std::optional<core::Model> srd, mc, single, fast;
+    /// SRd for inputs that carry the variance feature; `srd` serves the others.
+    std::optional<core::Model> srd_variance;
 };
 
 class Pipeline {
@@ -69,11 +75,18 @@ public:
     const core::UNetFilter* srd() const { return m_srd.get(); }
     const core::UNetFilter* mc() const { return m_mc.get(); }
     const core::UNetFilter* single() const { return m_single.get(); }
-    /// What the loaded networks read between them (colour always).
+    const core::UNetFilter* fast() const { return m_fast.get(); }
+    const core::UNetFilter* srd_variance() const { return m_srd_variance.get(); }
+    /// True when a variance model is loaded: hosts then pass the variance if they have it.
+    bool wants_variance() const { return m_srd_variance != nullptr; }
+    /// What the loaded networks need between them (colour always); the variance
+    /// model's variance is optional and not in it.
     core::Features features() const;
 
 private:
     core::UNetFilter& require(std::unique_ptr<core::UNetFilter>& f, const char* what, Mode mode);
+    /// The SRd for this input: the variance model where it has variance.
+    std::unique_ptr<core::UNetFilter>& srd_for(const core::InputImages& in, std::string& why);
 
     /// Runs one network with `progress` told its name.
     core::FilterReport execute(std::unique_ptr<core::UNetFilter>& f, const char* name, Mode mode,
@@ -83,7 +96,7 @@ private:
     Progress m_progress;
     ColorConfig m_config;
     YuvTransform m_yuv;
-    std::unique_ptr<core::UNetFilter> m_srd, m_mc, m_single;
+    std::unique_ptr<core::UNetFilter> m_srd, m_mc, m_single, m_fast, m_srd_variance;
 };
 
 }  // namespace specden::ocio

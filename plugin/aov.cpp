@@ -37,8 +37,14 @@ const std::vector<std::vector<std::string>>& candidates(AovKind k)
     static const std::vector<std::vector<std::string>> depth = {
         {"P.Z"}, {"Z"}, {"depth.Z"}, {"Depth.Z"}, {"depth"}, {"Denoising Depth.Z"}, {"Depth.V"},
         {"VRayZDepth.Z"}};
+    // pbrt-v4 writes its per-sample variance estimate as Variance.R/G/B, in CIE XYZ.
+    static const std::vector<std::vector<std::string>> variance = {
+        {"Variance.R", "Variance.G", "Variance.B"},
+        {"variance.R", "variance.G", "variance.B"},
+        {"Variance.X", "Variance.Y", "Variance.Z"}};
     switch (k) {
     case AovKind::Color: return color;
+    case AovKind::Variance: return variance;
     case AovKind::Albedo: return albedo;
     case AovKind::Normal: return normal;
     case AovKind::Depth: return depth;
@@ -55,6 +61,7 @@ const char* name_of(AovKind k)
     case AovKind::Albedo: return "albedo";
     case AovKind::Normal: return "normal";
     case AovKind::Depth: return "depth";
+    case AovKind::Variance: return "variance";
     }
     return "?";
 }

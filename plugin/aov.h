@@ -9,7 +9,7 @@
 
 namespace specden {
 
-enum class AovKind { Color, Albedo, Normal, Depth };
+enum class AovKind { Color, Albedo, Normal, Depth, Variance };
 
 const char* name_of(AovKind k);
 int channel_count(AovKind k);

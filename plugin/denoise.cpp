@@ -93,8 +93,8 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
     }
     try {
         const ocio::Mode mode = m_impl->mode;
-        Prepared p = prepare_denoise(color, aux, m_impl->features, roi,
-                                     mode == ocio::Mode::ExternalLuma);
+        Prepared p = prepare_denoise(color, aux, m_impl->features, roi, mode == ocio::Mode::ExternalLuma,
+                                     m_impl->pipeline->wants_variance() && ocio::needs_srd(mode));
         const int w = p.roi.width(), h = p.roi.height();
         std::vector<float> out(size_t(w) * h * 3);
         ocio::PipelineReport r = m_impl->pipeline->run(
@@ -106,7 +106,8 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
                 s += "\n" + c;
             bool trained = true;
             for (const core::UNetFilter* f :
-                 {m_impl->pipeline->srd(), m_impl->pipeline->mc(), m_impl->pipeline->single()})
+                 {m_impl->pipeline->srd(), m_impl->pipeline->mc(), m_impl->pipeline->single(),
+                  m_impl->pipeline->fast(), m_impl->pipeline->srd_variance()})
                 if (f) {
                     s += "\n" + f->model().source() + ": network " + f->model().net().name +
                          (f->model().trained() ? "" : " (UNTRAINED weights)");
@@ -114,11 +115,12 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
                 }
             s += "\n" + r.summary();
             // Every network reads the same colour, so count the inputs once.
-            const core::FilterReport& first = r.srd ? *r.srd : r.single ? *r.single : r.mc.value();
+            const core::FilterReport& first = r.srd ? *r.srd : r.single ? *r.single : r.fast ? *r.fast : r.mc.value();
             s += non_finite_line("colour", first.color_non_finite) +
                  non_finite_line("albedo", first.albedo_non_finite) +
                  non_finite_line("normal", first.normal_non_finite) +
-                 non_finite_line("depth", first.depth_non_finite);
+                 non_finite_line("depth", first.depth_non_finite) +
+                 non_finite_line("variance", first.variance_non_finite);
             report->summary = s;
             report->non_finite = first.non_finite_total();
             report->model_trained = trained;

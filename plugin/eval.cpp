@@ -92,7 +92,7 @@ bool scene_selected(const std::string& folder, const std::string& scenes)
 std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& noisy,
                                 const OIIO::ImageBuf& ref, const Aux& aux, int nthreads)
 {
-    Prepared p = prepare_denoise(noisy, aux, pipeline.features(), {});
+    Prepared p = prepare_denoise(noisy, aux, pipeline.features(), {}, false, pipeline.wants_variance());
     Prepared r = prepare_denoise(ref, {}, core::Features{}, p.roi);
     if (r.roi != p.roi || ref.roi() != noisy.roi())
         SPECDEN_ERROR(image_name(ref, "reference"), ": reference is ", ref.roi().width(), "x",
@@ -106,6 +106,11 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
     if (pipeline.single()) {
         single.resize(srd.size());
         pipeline.run(ocio::Mode::Single, p.images(), ImageView::packed(single.data(), w, h, 3), {}, nthreads);
+    }
+    std::vector<float> fast;
+    if (pipeline.fast()) {
+        fast.resize(srd.size());
+        pipeline.run(ocio::Mode::Fast, p.images(), ImageView::packed(fast.data(), w, h, 3), {}, nthreads);
     }
 
     std::vector<float>& gt = r.color;
@@ -128,6 +133,8 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
                                 row("a", "merged", merged)};
     if (!single.empty())
         rows.push_back(row("a", "all-in-one", single));
+    if (!fast.empty())
+        rows.push_back(row("a", "fast preview", fast));
     for (MetricRow r : {row("b", "GT.color + SRd.L", gt_color_srd_l),
             row("b", "GT.color + MC.L", gt_color_mc_l),
             row("b", "GT.L + SRd.color", gt_l_srd_color),

@@ -6,7 +6,9 @@
 
 #include <OpenImageIO/imagebufalgo.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 
 namespace specden {
 
@@ -101,6 +103,7 @@ core::InputImages Prepared::images()
     if (!albedo.empty()) in.albedo = core::ImageView::packed(albedo.data(), w, h, 3);
     if (!normal.empty()) in.normal = core::ImageView::packed(normal.data(), w, h, 3);
     if (!depth.empty()) in.depth = core::ImageView::packed(depth.data(), w, h, 1);
+    if (!variance.empty()) in.variance = core::ImageView::packed(variance.data(), w, h, 3);
     return in;
 }
 
@@ -111,7 +114,7 @@ core::ImageView Prepared::luma_view()
 }
 
 Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core::Features& features,
-                         OIIO::ROI roi, bool want_luma)
+                         OIIO::ROI roi, bool want_luma, bool variance_if_present)
 {
     const std::string color_name = image_name(color, "colour image");
     force_read(color, color_name);
@@ -132,7 +135,7 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
         if (layers.size() == 1) layer = layers[0];
     }
     auto find = [&](AovKind kind, const OIIO::ImageBuf& given, const std::string& names,
-                    std::vector<float>& out) {
+                    std::vector<float>& out, bool optional = false) {
         const OIIO::ImageBuf& src = given.initialized() ? given : color;
         const std::string src_name = image_name(src, name_of(kind));
         if (&src != &color) {
@@ -159,6 +162,7 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
             if (r.xbegin > p.roi.xbegin || r.ybegin > p.roi.ybegin || r.xend < p.roi.xend || r.yend < p.roi.yend)
                 SPECDEN_ERROR(from_name, ": data window does not cover the colour part's");
         }
+        if (idx.empty() && optional) return idx;
         if (idx.empty()) {
             // Cycles writes its Denoising passes only when asked to: say where.
             const bool blender = channel_list(src.spec()).find("Combined.") != std::string::npos;
@@ -181,6 +185,26 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
     if (features.albedo) find(AovKind::Albedo, aux.albedo, aux.albedo_channels, p.albedo);
     if (features.normal) find(AovKind::Normal, aux.normal, aux.normal_channels, p.normal);
     if (features.depth) find(AovKind::Depth, aux.depth, aux.depth_channels, p.depth);
+    if (features.variance || variance_if_present) {
+        const bool found = !find(AovKind::Variance, aux.variance, aux.variance_channels, p.variance,
+                                 !features.variance)
+                                .empty();
+        if (found) {
+            const OIIO::ImageBuf& src = aux.variance.initialized() ? aux.variance : color;
+            p.samples_per_pixel = aux.samples_per_pixel > 0 ? aux.samples_per_pixel
+                                                            : src.spec().get_int_attribute("samplesPerPixel", 0);
+            if (p.samples_per_pixel <= 0)
+                SPECDEN_ERROR(image_name(src, "variance image"),
+                              ": no samplesPerPixel attribute, which turns the per-sample variance into the "
+                              "noise of the pixel; give it (--denoise:spp=N, Aux::samples_per_pixel)");
+            // pbrt-v4's Variance.* is the per-sample variance; the network takes the
+            // standard deviation of the pixel mean, which is in colour's units.
+            const float inv_spp = 1.f / float(p.samples_per_pixel);
+            for (float& v : p.variance)
+                v = std::isfinite(v) ? std::sqrt(std::max(v, 0.f) * inv_spp) : v;
+            p.chosen.back() += " (per sample, over " + std::to_string(p.samples_per_pixel) + " spp)";
+        }
+    }
     if (want_luma) {
         if (!aux.luma.initialized())
             SPECDEN_ERROR("mode external-luma needs a luminance image (--luma FILE)");
@@ -228,7 +252,7 @@ OIIO::ImageBuf image_with_rgb(const OIIO::ImageBuf& color, const Prepared& p,
 NetworksWanted networks_for(const std::string& mode)
 {
     const ocio::Mode m = ocio::parse_mode(mode);
-    return {ocio::needs_srd(m), ocio::needs_mc(m), ocio::needs_single(m)};
+    return {ocio::needs_srd(m), ocio::needs_mc(m), ocio::needs_single(m), ocio::needs_fast(m)};
 }
 
 std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, NetworksWanted wanted)
@@ -249,9 +273,22 @@ std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, NetworksWanted
     po.working_space = opt.working_space;
     po.yuv_space = opt.yuv_space;
     ocio::PipelineModels models;
-    if (wanted.srd) models.srd = load_model(opt.model, "srd");
+    if (wanted.srd) {
+        models.srd = load_model(opt.model, "srd");
+        // The variance model: named, or the shipped one where the plain one is too.
+        std::string variance = opt.variance_model;
+        if (variance.empty() && opt.model.empty() && std::ifstream(shipped_model_path("srd_var")))
+            variance = shipped_model_path("srd_var");
+        if (!variance.empty() && variance != "none") {
+            models.srd_variance = core::Model::load(variance);
+            if (!models.srd_variance->features().variance)
+                SPECDEN_ERROR(variance, ": the variance model does not take variance (features ",
+                              models.srd_variance->features().to_string(), ")");
+        }
+    }
     if (wanted.mc) models.mc = load_model(opt.mc_model, "mc");
     if (wanted.single) models.single = load_model(opt.single_model, "aio");
+    if (wanted.fast) models.fast = load_model(opt.fast_model, "fast");
     return std::make_unique<ocio::Pipeline>(std::move(models), po);
 }
 

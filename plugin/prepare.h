@@ -22,6 +22,9 @@ struct Prepared {
     OIIO::ROI roi;
     std::vector<int> color_channels;
     std::vector<float> color, albedo, normal, depth, luma;
+    /// sqrt(per-sample variance / spp): the noise of the pixel mean (empty: none).
+    std::vector<float> variance;
+    int samples_per_pixel = 0;  ///< the spp that divided the variance
     /// One line per input: which channels of which image were taken for it.
     std::vector<std::string> chosen;
 
@@ -38,9 +41,11 @@ struct Prepared {
 };
 
 /// Checks and packs `color` and the AOVs `features` needs over `roi` (all of `color`
-/// when undefined), and the external luminance image when `want_luma`.
+/// when undefined), and the external luminance image when `want_luma`. With
+/// `variance_if_present`, the variance AOV is packed too when it is found (a model
+/// that takes it is then picked), and its absence is no error.
 Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core::Features& features,
-                         OIIO::ROI roi, bool want_luma = false);
+                         OIIO::ROI roi, bool want_luma = false, bool variance_if_present = false);
 
 /// A float copy of `color` cropped to the ROI with `rgb` (packed, roi-sized) written
 /// over its R, G, B, or appended as "<layer>.R/G/B" when `layer` is given.
@@ -49,7 +54,7 @@ OIIO::ImageBuf image_with_rgb(const OIIO::ImageBuf& color, const Prepared& p,
 
 /// Which networks a pipeline loads.
 struct NetworksWanted {
-    bool srd = false, mc = false, single = false;
+    bool srd = false, mc = false, single = false, fast = false;
 };
 NetworksWanted networks_for(const std::string& mode);
 

@@ -7,6 +7,8 @@ add_executable(specden_tests
   reference/naive.cpp
   arena_planner_test.cpp
   dataset_test.cpp
+  variance_test.cpp
+  demodulation_test.cpp
   grey_test.cpp
   layers_test.cpp
   sequence_test.cpp

@@ -103,6 +103,7 @@ StepResult Trainer::step()
         if (!c.albedo.empty()) in.albedo = ImageView::packed(const_cast<float*>(c.albedo.data()), s, s, 3);
         if (!c.normal.empty()) in.normal = ImageView::packed(const_cast<float*>(c.normal.data()), s, s, 3);
         if (!c.depth.empty()) in.depth = ImageView::packed(const_cast<float*>(c.depth.data()), s, s, 1);
+        if (!c.variance.empty()) in.variance = ImageView::packed(const_cast<float*>(c.variance.data()), s, s, 3);
         m_net->set_input(n, in, c.scale);
         // The loss lives in the network's space: the reference goes through the same
         // exposure and transfer function as the input colour.

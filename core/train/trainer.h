@@ -18,7 +18,7 @@ namespace specden::core::train {
 /// One training example: the inputs the network takes and the linear reference.
 struct TrainCrop {
     int size = 0;  ///< square crop, pixels
-    std::vector<float> color, albedo, normal, depth;  ///< packed RGB / XYZ / 1 channel
+    std::vector<float> color, albedo, normal, depth, variance;  ///< packed RGB / XYZ / 1 channel / noise
     std::vector<float> target;                       ///< reference RGB, linear
     InputScale scale;  ///< exposure (from the reference) and depth scale (whole image)
 };

@@ -152,6 +152,7 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     if (m.count("model")) opt.model = m.at("model");
     if (m.count("mcmodel")) opt.mc_model = m.at("mcmodel");
     if (m.count("singlemodel")) opt.single_model = m.at("singlemodel");
+    if (m.count("fastmodel")) opt.fast_model = m.at("fastmodel");
     if (m.count("ocio")) opt.ocio_config = m.at("ocio");
     if (m.count("colorspace")) opt.working_space = m.at("colorspace");
     if (m.count("yuv")) opt.yuv_space = m.at("yuv");
@@ -161,6 +162,12 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     if (m.count("albedoch")) s.aux.albedo_channels = m.at("albedoch");
     if (m.count("normalch")) s.aux.normal_channels = m.at("normalch");
     if (m.count("depthch")) s.aux.depth_channels = m.at("depthch");
+    if (m.count("variancech")) s.aux.variance_channels = m.at("variancech");
+    if (m.count("spp")) {
+        s.aux.samples_per_pixel = to_int("--denoise", "spp", m.at("spp"));
+        if (s.aux.samples_per_pixel <= 0) SPECDEN_ERROR("--denoise:spp=", m.at("spp"), ": expected a positive count");
+    }
+    if (m.count("varmodel")) opt.variance_model = m.at("varmodel");
     if (m.count("precision")) opt.precision = m.at("precision");
     if (m.count("exposure")) opt.exposure = to_float("--denoise", "exposure", m.at("exposure"));
     if (m.count("maxmem")) opt.max_memory_mb = to_int("--denoise", "maxmem", m.at("maxmem"));
@@ -217,13 +224,16 @@ const std::vector<Command>& commands()
          [](State& s, const auto& a, const auto&) { s.aux.normal = read_image(s, a[0]); }},
         {"--depth", 1, "FILE", "Depth image for the next --denoise", true, {},
          [](State& s, const auto& a, const auto&) { s.aux.depth = read_image(s, a[0]); }},
+        {"--variance", 1, "FILE", "Per-sample variance image for the next --denoise", true, {},
+         [](State& s, const auto& a, const auto&) { s.aux.variance = read_image(s, a[0]); }},
         {"--luma", 1, "FILE", "Luminance source for the next --denoise:mode=external-luma", true, {},
          [](State& s, const auto& a, const auto&) { s.aux.luma = read_image(s, a[0]); }},
         {"--denoise", 0, "", "Denoise the top image (AOVs found in it unless given)", false,
-         {{"mode", "name", "merged", "merged (the paper's), srd, mc, keep-luma, external-luma (needs --luma) or single (needs :singlemodel=)"},
+         {{"mode", "name", "merged", "merged (the paper's), srd, mc, keep-luma, external-luma (needs --luma), single (needs :singlemodel=) or fast (the preview network)"},
           {"model", "path", "models/srd.safetensors", "SRd weights file"},
           {"mcmodel", "path", "models/mc.safetensors", "secondary denoiser weights file"},
           {"singlemodel", "path", "models/aio.safetensors (not shipped)", "all-in-one network weights file (mode single)"},
+          {"fastmodel", "path", "models/fast.safetensors", "preview network weights file (mode fast)"},
           {"ocio", "path", "$OCIO, else specden's", "OCIO config for the YUV merge"},
           {"colorspace", "name", "lin_rec709", "working colour space of the image"},
           {"yuv", "name", "yxy_bt709", "YUV space of the merge (or ycbcr_bt709_srgb, yuv_bt709, yuv_bt2020)"},
@@ -236,7 +246,10 @@ const std::vector<Command>& commands()
           {"colorch", "names", "discovered", "colour channels, e.g. R,G,B"},
           {"albedoch", "names", "discovered", "albedo channels, e.g. Albedo.R,Albedo.G,Albedo.B"},
           {"normalch", "names", "discovered", "normal channels, e.g. N.X,N.Y,N.Z"},
-          {"depthch", "name", "discovered", "depth channel, e.g. P.Z"}},
+          {"depthch", "name", "discovered", "depth channel, e.g. P.Z"},
+          {"variancech", "names", "discovered", "per-sample variance channels, e.g. Variance.R,Variance.G,Variance.B"},
+          {"spp", "N", "samplesPerPixel", "samples per pixel, which turn variance into the pixel's noise"},
+          {"varmodel", "path|none", "models/srd_var.safetensors if shipped", "SRd weights used when the render has variance"}},
          denoise_command},
         {"-o", 1, "FILE", "Write the top image (temporary file, then rename)", true,
          {{"datatype", "type", "input's", "pixel type: half, float, ..."},

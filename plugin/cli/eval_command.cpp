@@ -30,7 +30,9 @@ int run_eval(const std::vector<std::string>& args)
     ap.arg("--format FMT").help("md, csv or json").defaultval("md");
     ap.arg("-o FILE").dest("output").help("Write the table to FILE instead of stdout").defaultval("");
     ap.arg("--model FILE").help("SRd weights (default: shipped srd)").defaultval("");
+    ap.arg("--variance-model FILE").dest("variance_model").help("SRd weights for renders with variance (default: models/srd_var.safetensors if present; none: never)").defaultval("");
     ap.arg("--mc-model FILE").dest("mc_model").help("Secondary denoiser weights (default: shipped mc)").defaultval("");
+    ap.arg("--fast-model FILE").dest("fast_model").help("Preview network weights: adds its row (default: models/fast.safetensors if present)").defaultval("");
     ap.arg("--single-model FILE").dest("single_model").help("All-in-one network weights: adds its row (default: models/aio.safetensors if present)").defaultval("");
     ap.arg("--precision P").help("auto, fp32 or bf16").defaultval("auto");
     ap.arg("--threads N").help("Threads (0 = all cores)").defaultval(0);
@@ -68,13 +70,16 @@ int run_eval(const std::vector<std::string>& args)
     Options opt;
     opt.model = ap["model"].get();
     opt.mc_model = ap["mc_model"].get();
+    opt.variance_model = ap["variance_model"].get();
     opt.single_model = ap["single_model"].get();
+    opt.fast_model = ap["fast_model"].get();
     opt.precision = ap["precision"].get();
     opt.ocio_config = ap["ocio"].get();
     opt.working_space = ap["colorspace"].get();
     opt.yuv_space = ap["yuv"].get();
     const bool single = !opt.single_model.empty() || std::filesystem::exists(shipped_model_path("aio"));
-    auto pipeline = load_pipeline(opt, {true, true, single});
+    const bool fast = !opt.fast_model.empty() || std::filesystem::exists(shipped_model_path("fast"));
+    auto pipeline = load_pipeline(opt, {true, true, single, fast});
     const int threads = ap["threads"].get<int>();
     const bool progress = isatty(2);
 

@@ -39,7 +39,7 @@ Scores validate(const core::Model& model, const std::vector<EvalCase>& cases, co
     core::UNetFilter filter(model, fo);
     for (const EvalCase& c : cases) {
         OIIO::ImageBuf noisy(c.noisy_path), ref(c.ref_path);
-        Prepared p = prepare_denoise(noisy, channels, model.features(), {});
+        Prepared p = prepare_denoise(noisy, channels, model.images_needed(), {});
         Prepared r = prepare_denoise(ref, channels, core::Features{}, p.roi);
         const int w = p.roi.width(), h = p.roi.height();
         std::vector<float> out(size_t(w) * h * 3);
@@ -96,8 +96,8 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("--data DIR").help("Dataset folder: scene folders with ref.exr and sppNNNN.exr").defaultval("");
     ap.arg("--val-scenes LIST").dest("val_scenes").help("Scene ids held out for validation, e.g. 1012-1015").defaultval("");
     ap.arg("--grey-scenes LIST").dest("grey_scenes").help("Scene ids whose target is made achromatic (R = G = B = Y of the reference): the dataset's grey scenes; \"\" for none").defaultval("2000-2999");
-    ap.arg("--net NAME").help("srd, balanced, or a JSON file with a network description").defaultval("srd");
-    ap.arg("--features LIST").help("Input features").defaultval("color,albedo,normal,depth");
+    ap.arg("--net NAME").help("srd, balanced, fast, or a JSON file with a network description").defaultval("srd");
+    ap.arg("--features LIST").help("Input features: color,albedo,normal,depth (default; with --init, the model's own), variance; with --init, new ones start at weight 0").defaultval("");
     ap.arg("--transfer NAME").help("pu, log or linear").defaultval("pu");
     ap.arg("--loss NAME").help("mix (0.84 MS-SSIM + 0.16 L1), l1, l2, luma-chroma or mix-luma-chroma (mix on Y, U, V)").defaultval("mix");
     ap.arg("--luma-weight W").dest("luma_weight").help("luma-chroma, mix-luma-chroma: weight of Y").defaultval(1.0f);
@@ -115,6 +115,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("--checkpoint-every N").dest("checkpoint_every").help("Checkpoint every N steps").defaultval(100);
     ap.arg("--stop-at STEP").dest("stop_at").help("End this run after STEP with a checkpoint and no export, to resume later (jobs with a time limit)").defaultval(0);
     ap.arg("--resume FILE").help("Continue from a checkpoint").defaultval("");
+    ap.arg("--demodulate").store_true().help("Denoise colour divided by the albedo and multiply it back (kept texture; the model then needs albedo)");
     ap.arg("--init FILE").help("Start from these weights instead of He initialisation").defaultval("");
     ap.arg("--ocio FILE").help("OCIO config for the luma-chroma matrix").defaultval("");
     ap.arg("-o FILE").dest("output").help("Trained weights file to write").defaultval("");
@@ -130,7 +131,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
 
     core::UNetDesc net;
     const std::string net_name = ap["net"].get();
-    if (net_name == "srd" || net_name == "balanced") {
+    if (net_name == "srd" || net_name == "balanced" || net_name == "fast") {
         net = core::UNetDesc::by_name(net_name);
     } else {
         std::ifstream in(net_name);
@@ -139,11 +140,24 @@ int run(int argc, const char** argv, core::train::Collective* processes)
         ss << in.rdbuf();
         net = core::UNetDesc::from_json(ss.str(), net_name);
     }
-    const core::Features features = core::Features::parse(ap["features"].get());
+    const std::string features_text = ap["features"].get();
+    const core::Features features = core::Features::parse(features_text.empty() ? "color,albedo,normal,depth" : features_text);
     const core::TransferKind transfer = core::parse_transfer(ap["transfer"].get());
     const uint32_t seed = uint32_t(ap["seed"].get<int>());
     core::Model initial = ap["init"].get().empty() ? core::Model::untrained(net, features, transfer, seed)
                                                    : core::Model::load(ap["init"].get());
+    if (!ap["init"].get().empty() && !features_text.empty() && !(features == initial.features())) {
+        std::printf("specden-train: %s takes %s; widened to %s\n", ap["init"].get().c_str(),
+                    initial.features().to_string().c_str(), features.to_string().c_str());
+        initial = initial.with_features(features);
+    }
+    if (ap["demodulate"].get<int>() && !initial.demodulates()) {
+        // The flag is part of the model: it travels in the metadata of every
+        // checkpoint and export, and inference follows it.
+        core::Weights w = initial.weights();
+        w.metadata["albedo_demodulation"] = "true";
+        initial = core::Model::from_weights(std::move(w));
+    }
 
     core::train::TrainerOptions to;
     to.batch = ap["batch"].get<int>();
@@ -166,6 +180,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     dopt.val_scenes = ap["val_scenes"].get();
     dopt.grey_scenes = ap["grey_scenes"].get();
     dopt.features = initial.features();
+    dopt.demodulate = initial.demodulates();
     dopt.seed = seed;
     std::printf("specden-train: reading %s\n", data.c_str());
     std::fflush(stdout);
@@ -174,7 +189,8 @@ int run(int argc, const char** argv, core::train::Collective* processes)
         SPECDEN_ERROR("crop ", to.crop, " is larger than the smallest training image (", dataset.min_size(), " px)");
     std::printf("specden-train: %zu training scenes (%zu grey, target R = G = B = Y) (%zu images), %zu validation images; network %s on %s, loss %s\n",
                 dataset.scene_count(), dataset.grey_scene_count(), dataset.image_count(), dataset.validation_cases().size(),
-                initial.net().name.c_str(), initial.features().to_string().c_str(),
+                initial.net().name.c_str(),
+                (initial.features().to_string() + (initial.demodulates() ? " (colour demodulated by albedo)" : "")).c_str(),
                 core::train::name_of(to.loss.kind));
 
     core::train::Trainer trainer(initial, to, dataset, processes);

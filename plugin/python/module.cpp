@@ -88,7 +88,8 @@ specden::Options options_from(const std::string& mode, const std::string& precis
     o.precision = precision;
     o.exposure = exposure;
     o.max_memory_mb = max_memory_mb;
-    if (model) o.model = *model;
+    // model= names the mode's own network: SRd's, or the preview network's.
+    if (model) (mode == "fast" ? o.fast_model : o.model) = *model;
     if (mc_model) o.mc_model = *mc_model;
     return o;
 }
@@ -102,7 +103,7 @@ public:
 
     py::array_t<float> run(const py::array& color, const std::optional<py::array>& albedo,
                            const std::optional<py::array>& normal, const std::optional<py::array>& depth,
-                           const py::object& progress)
+                           const std::optional<py::array>& variance, int spp, const py::object& progress)
     {
         const Wrapped wrapped_color = wrap(color, "color", {3, 4}, -1, -1);
         const OIIO::ImageBuf& src = wrapped_color.image;
@@ -120,6 +121,12 @@ public:
         take(albedo, "albedo", {3, 4}, aux.albedo, aux.albedo_channels, "R,G,B");
         take(normal, "normal", {3}, aux.normal, aux.normal_channels, "R,G,B");
         take(depth, "depth", {1}, aux.depth, aux.depth_channels, "Z");
+        // Per-sample variance (pbrt-v4's Variance.*): a model with the variance
+        // feature is picked where it is given; spp turns it into the pixel's noise.
+        take(variance, "variance", {3}, aux.variance, aux.variance_channels, "R,G,B");
+        if (variance && spp <= 0)
+            throw py::value_error("variance needs spp, the samples per pixel of the render");
+        aux.samples_per_pixel = spp;
         std::string missing;
         for (const std::string& input : m_denoiser.inputs()) {
             const bool given = (input == "albedo" && albedo) || (input == "normal" && normal) ||
@@ -216,7 +223,7 @@ PYBIND11_MODULE(specden, m)
              py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(), py::arg("mc_model") = py::none())
         .def("run", &PyDenoiser::run, py::arg("color"), py::arg("albedo") = py::none(),
              py::arg("normal") = py::none(), py::arg("depth") = py::none(), py::kw_only(),
-             py::arg("progress") = py::none(),
+             py::arg("variance") = py::none(), py::arg("spp") = 0, py::arg("progress") = py::none(),
              "Denoises H x W x 3 (or x 4, alpha passed through) colour; returns a new float32 array.")
         .def_property_readonly("inputs", &PyDenoiser::inputs,
                                "Auxiliary inputs the loaded networks read: 'albedo', 'normal', 'depth'.");
@@ -224,17 +231,20 @@ PYBIND11_MODULE(specden, m)
     m.def(
         "denoise",
         [](const py::array& color, const std::optional<py::array>& albedo, const std::optional<py::array>& normal,
-           const std::optional<py::array>& depth, const std::string& mode, const std::string& precision,
-           float exposure, int max_memory_mb, const std::optional<std::string>& model,
-           const std::optional<std::string>& mc_model, const py::object& progress) {
+           const std::optional<py::array>& depth, const std::optional<py::array>& variance, int spp,
+           const std::string& mode, const std::string& precision, float exposure, int max_memory_mb,
+           const std::optional<std::string>& model, const std::optional<std::string>& mc_model,
+           const py::object& progress) {
             PyDenoiser d(options_from(mode, precision, exposure, max_memory_mb, model, mc_model));
-            return d.run(color, albedo, normal, depth, progress);
+            return d.run(color, albedo, normal, depth, variance, spp, progress);
         },
         py::arg("color"), py::arg("albedo") = py::none(), py::arg("normal") = py::none(),
-        py::arg("depth") = py::none(), py::kw_only(), py::arg("mode") = "merged", py::arg("precision") = "auto",
+        py::arg("depth") = py::none(), py::kw_only(), py::arg("variance") = py::none(), py::arg("spp") = 0,
+        py::arg("mode") = "merged", py::arg("precision") = "auto",
         py::arg("exposure") = 0.f, py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(),
         py::arg("mc_model") = py::none(), py::arg("progress") = py::none(),
         "Denoises colour (H x W x 3 or x 4; float16, float32 or float64; any strides) with optional albedo,\n"
-        "normal (H x W x 3) and depth (H x W or H x W x 1). Returns a new float32 array of colour's shape.\n"
+        "normal (H x W x 3) and depth (H x W or H x W x 1); variance (H x W x 3, per sample, with spp) picks\n"
+        "the model with the variance feature where one is installed. Returns a float32 array of colour's shape.\n"
         "progress(network, done, total) is called after each tile; returning False cancels (specden.Cancelled).");
 }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "plugin/train/dataset.h"
 
+#include "core/demodulation.h"
 #include "core/error.h"
 #include "core/image_stats.h"
 #include "plugin/prepare.h"
@@ -55,7 +56,9 @@ Dataset::Dataset(const DatasetOptions& options) : m_options(options)
                 core::ImageView::packed(m_references.back()->data(), r.roi.width(), r.roi.height(), 3));
         }
         OIIO::ImageBuf noisy(c.noisy_path);
-        Prepared p = prepare_denoise(noisy, options.channels, options.features, {});
+        core::Features needed = options.features;
+        needed.albedo |= options.demodulate;
+        Prepared p = prepare_denoise(noisy, options.channels, needed, {});
         SceneImage img;
         img.scene = c.scene;
         img.path = c.noisy_path;
@@ -68,8 +71,21 @@ Dataset::Dataset(const DatasetOptions& options) : m_options(options)
         img.albedo = std::move(p.albedo);
         img.normal = std::move(p.normal);
         img.depth = std::move(p.depth);
+        img.variance = std::move(p.variance);
         img.reference = refs[c.ref_path];
         img.scale.exposure = exposures[c.ref_path];
+        if (options.demodulate) {
+            // Input and target in the space the network sees at inference: both
+            // divided by this render's albedo, exposure from the demodulated target.
+            const core::ImageView albedo = core::ImageView::packed(img.albedo.data(), img.width, img.height, 3);
+            img.color = core::demodulated(core::ImageView::packed(img.color.data(), img.width, img.height, 3), albedo);
+            img.own_reference = core::demodulated(
+                core::ImageView::packed(const_cast<float*>(img.reference->data()), img.width, img.height, 3), albedo);
+            img.reference = nullptr;
+            img.scale.exposure = core::auto_exposure(
+                core::ImageView::packed(img.own_reference.data(), img.width, img.height, 3));
+            if (!options.features.albedo) img.albedo.clear();
+        }
         if (!img.depth.empty()) {
             const float d = core::max_depth(core::ImageView::packed(img.depth.data(), img.width, img.height, 1));
             img.scale.depth_scale = d > 0 ? 1.f / d : 1.f;
@@ -143,7 +159,10 @@ void Dataset::sample(int64_t step, int index, int size, core::train::TrainCrop& 
     take(img.albedo, 3, crop.albedo, true, false);
     take(img.normal, 3, crop.normal, false, true);
     take(img.depth, 1, crop.depth, false, false);
-    take(*img.reference, 3, crop.target, true, false);
+    // pbrt's variance is in XYZ, which a permutation of R, G, B does not permute;
+    // it is kept as rendered (a noise level, not a colour).
+    take(img.variance, 3, crop.variance, false, false);
+    take(img.reference ? *img.reference : img.own_reference, 3, crop.target, true, false);
 }
 
 }  // namespace specden

@@ -20,6 +20,9 @@ struct DatasetOptions {
     /// the reference, which has no colour noise at all, instead of the reference.
     std::string grey_scenes;
     core::Features features = core::Features::all();
+    /// Colour and reference divided by the albedo (see core/demodulation.h), for a
+    /// model that demodulates; the albedo is read even if it is not a feature.
+    bool demodulate = false;
     /// Channel names overriding discovery (pbrt-v4's names are found by default).
     Aux channels;
     uint64_t seed = 1;
@@ -29,8 +32,9 @@ struct DatasetOptions {
 struct SceneImage {
     std::string scene, path;
     int spp = 0, width = 0, height = 0;
-    std::vector<float> color, albedo, normal, depth;
+    std::vector<float> color, albedo, normal, depth, variance;
     const std::vector<float>* reference = nullptr;
+    std::vector<float> own_reference;  ///< the reference demodulated by this render's albedo
     core::InputScale scale;  ///< exposure from the reference, depth from this render
 };
 

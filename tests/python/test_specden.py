@@ -48,12 +48,28 @@ def test_equals_the_cpp_library_on_the_fixture(inputs, merged):
         out = os.path.join(tmp, "out.exr")
         # The command has its own sanitizer runtime in the sanitizer build: no preload.
         env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
-        subprocess.run([CLI, FIXTURE, "--denoise:precision=fp32", "-o:datatype=float", out],
+        # Without variance given, the Python call runs the model without it.
+        subprocess.run([CLI, FIXTURE, "--denoise:precision=fp32:varmodel=none", "-o:datatype=float", out],
                        check=True, capture_output=True, env=env)
         want = channels(out, ["R", "G", "B"])
     assert merged.dtype == np.float32 and merged.shape == inputs["color"].shape
     np.testing.assert_array_equal(merged, want)
     assert np.abs(merged - inputs["color"]).mean() > 1e-3  # it denoised
+
+
+def test_variance_with_spp_equals_the_command_on_the_whole_file(inputs):
+    variance = channels(FIXTURE, ["Variance.R", "Variance.G", "Variance.B"])
+    with pytest.raises(ValueError, match="spp"):
+        specden.denoise(**inputs, variance=variance)
+    got = specden.denoise(**inputs, variance=variance, spp=16, precision="fp32")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out.exr")
+        env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+        # The command finds Variance.* and samplesPerPixel in the file itself.
+        subprocess.run([CLI, FIXTURE, "--denoise:precision=fp32", "-o:datatype=float", out],
+                       check=True, capture_output=True, env=env)
+        want = channels(out, ["R", "G", "B"])
+    np.testing.assert_array_equal(got, want)
 
 
 @pytest.mark.parametrize("dtype", [np.float16, np.float32, np.float64])

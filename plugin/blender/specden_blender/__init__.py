@@ -47,7 +47,7 @@ def _denoiser_options(context):
     opts = {"mode": p.mode if p else "merged", "precision": p.precision if p else "auto"}
     if p and p.models_folder:
         folder = bpy.path.abspath(p.models_folder)
-        opts["model"] = os.path.join(folder, "srd.safetensors")
+        opts["model"] = os.path.join(folder, "fast.safetensors" if opts["mode"] == "fast" else "srd.safetensors")
         opts["mc_model"] = os.path.join(folder, "mc.safetensors")
     return opts
 
@@ -57,7 +57,7 @@ class SpecdenPreferences(bpy.types.AddonPreferences):
 
     models_folder: bpy.props.StringProperty(
         name="Models folder", subtype="DIR_PATH",
-        description="Folder with srd.safetensors and mc.safetensors (empty: the installed models)")
+        description="Folder with srd.safetensors, mc.safetensors and fast.safetensors (empty: the installed models)")
     module_folder: bpy.props.StringProperty(
         name="Module folder", subtype="DIR_PATH",
         description="Folder of the specden Python module, e.g. a build's python/ (empty: installed)")
@@ -69,7 +69,8 @@ class SpecdenPreferences(bpy.types.AddonPreferences):
         name="Mode", default="merged",
         items=[("merged", "Merged", "SRd's colour with the secondary denoiser's luminance (needs the passes)"),
                ("srd", "SRd", "The colour network alone (needs the passes)"),
-               ("mc", "Colour only", "The secondary denoiser alone: needs no passes")])
+               ("mc", "Colour only", "The secondary denoiser alone: needs no passes"),
+               ("fast", "Fast preview", "The preview network: a quarter of SRd's cost (needs the passes)")])
 
     def draw(self, context):
         col = self.layout.column()

@@ -24,6 +24,11 @@ struct Aux {
     OIIO::ImageBuf albedo;
     OIIO::ImageBuf normal;
     OIIO::ImageBuf depth;
+    /// Per-sample variance (pbrt-v4's Variance.*), for networks that take it.
+    OIIO::ImageBuf variance;
+    /// Samples per pixel of the render, which turns per-sample variance into the
+    /// noise of the pixel mean; 0 = the variance image's "samplesPerPixel" attribute.
+    int samples_per_pixel = 0;
     /// Luminance source for mode "external-luma" (e.g. another denoiser's output).
     OIIO::ImageBuf luma;
     /// The render layer of a multilayer EXR to read ("ViewLayer" for Blender's
@@ -32,10 +37,11 @@ struct Aux {
     std::string input_layer;
     /// Explicit channel names, comma separated ("Albedo.R,Albedo.G,Albedo.B"), that
     /// override discovery; they refer to the aux image if given, else to colour.
-    std::string color_channels, albedo_channels, normal_channels, depth_channels, luma_channels;
+    std::string color_channels, albedo_channels, normal_channels, depth_channels, luma_channels,
+        variance_channels;
 };
 
-/// Told the network running ("srd", "mc", "single"), tiles done and tiles in all,
+/// Told the network running ("srd", "mc", "single", "fast"), tiles done and tiles in all,
 /// after each tile. Returning false cancels the run, as Open Image Denoise's progress
 /// monitor does: the call then fails with the error "cancelled" and `dst` is left
 /// as it was.
@@ -45,16 +51,24 @@ struct Options {
     /// "merged" (default: SRd colour + secondary denoiser luminance, the paper's
     /// pipeline), "single" (an all-in-one network alone, from single_model; none is
     /// shipped, see the README), "srd", "mc" (secondary alone),
-    /// "keep-luma" (SRd colour + the input's own luminance) or "external-luma" (SRd
-    /// colour + luminance of Aux::luma).
+    /// "keep-luma" (SRd colour + the input's own luminance), "external-luma" (SRd
+    /// colour + luminance of Aux::luma) or "fast" (the preview network alone, from
+    /// fast_model: a quarter of srd's FLOPs, for interactive use).
     std::string mode = "merged";
     /// SRd weights file; empty = the shipped models/srd.safetensors.
     std::string model;
+    /// SRd weights for renders that carry a variance AOV, picked per frame when the
+    /// variance channels are found (as Open Image Denoise picks weights by the
+    /// features present); empty = the shipped models/srd_var.safetensors if there
+    /// is one (only while `model` is empty too), "none" = always `model`.
+    std::string variance_model;
     /// Secondary denoiser weights; empty = the shipped models/mc.safetensors.
     std::string mc_model;
     /// All-in-one network weights for mode "single"; empty = models/aio.safetensors
     /// (not shipped: the attempt did not beat SRd, see the README).
     std::string single_model;
+    /// Preview network weights for mode "fast"; empty = the shipped models/fast.safetensors.
+    std::string fast_model;
     /// OCIO config for the YUV merge; empty = $OCIO, else specden's own.
     std::string ocio_config;
     /// Working colour space of the images, and the YUV space of the merge.
