@@ -29,6 +29,30 @@ std::string op_kind(const std::string& name)
     return name;
 }
 
+/// Packed RGB with channel c taken from channel (c + r) mod 3 of `v`.
+std::vector<float> rotated_channels(const ImageView& v, int r)
+{
+    std::vector<float> out(size_t(v.width) * v.height * 3);
+    for (int y = 0; y < v.height; ++y)
+        for (int x = 0; x < v.width; ++x) {
+            const float* p = v.at(x, y);
+            float* o = &out[(size_t(y) * v.width + x) * 3];
+            for (int c = 0; c < 3; ++c) o[c] = p[(c + r) % 3];
+        }
+    return out;
+}
+
+/// dst += the result of a pass on inputs rotated by r, turned back.
+void add_rotated_back(const ImageView& pass, int r, const ImageView& dst)
+{
+    for (int y = 0; y < dst.height; ++y)
+        for (int x = 0; x < dst.width; ++x) {
+            const float* p = pass.at(x, y);
+            float* d = dst.at(x, y);
+            for (int c = 0; c < 3; ++c) d[(c + r) % 3] += p[c];
+        }
+}
+
 }  // namespace
 
 std::string FilterReport::summary() const
@@ -38,6 +62,7 @@ std::string FilterReport::summary() const
       << (tile_count == 1 ? " tile" : " tiles") << " of " << tile_width << "x" << tile_height
       << " (overlap " << overlap_px << " px), arena " << (arena_bytes >> 20) << " MiB";
     if (demodulated) s << ", colour demodulated by the albedo";
+    if (passes > 1) s << ", averaged over " << passes << " rotations of R, G, B";
     for (const std::string& k : kernels)
         s << "\n  " << k;
     return s.str();
@@ -136,17 +161,44 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
         staging.resize(size_t(width) * height * 3);
         dst = ImageView::packed(staging.data(), width, height, 3);
     }
-    net.input().set_images(net_in, scale);
-    net.output().set_image(dst, scale.exposure);
-    for (size_t i = 0; i < tiles.tiles.size(); ++i) {
-        const Tile& t = tiles.tiles[i];
-        net.input().set_tile(t.src_x, t.src_y);
-        net.output().set_tile(t.src_x, t.src_y, t.core);
-        net.execute();
-        const TileProgress& report = progress ? progress : m_options.progress;
-        if (report && !report(int(i + 1), int(tiles.tiles.size())))
-            throw Cancelled();
+    // With rotate_channels the network also runs on the inputs with R, G, B turned
+    // cyclically (G, B, R and B, R, G), and the three results, turned back, are
+    // averaged: the filter then commutes with those rotations, so an input whose
+    // channels are equal gives an output whose channels are equal.
+    const int passes = m_options.rotate_channels ? 3 : 1;
+    const int n_tiles = int(tiles.tiles.size());
+    std::vector<float> turned_color, turned_albedo, pass_result;
+    for (int r = 0; r < passes; ++r) {
+        InputImages pass_in = net_in;
+        ImageView pass_dst = dst;
+        if (r > 0) {
+            turned_color = rotated_channels(net_in.color, r);
+            pass_in.color = ImageView::packed(turned_color.data(), width, height, 3);
+            if (!net_in.albedo.empty()) {
+                turned_albedo = rotated_channels(net_in.albedo, r);
+                pass_in.albedo = ImageView::packed(turned_albedo.data(), width, height, 3);
+            }
+            pass_result.resize(size_t(width) * height * 3);
+            pass_dst = ImageView::packed(pass_result.data(), width, height, 3);
+        }
+        net.input().set_images(pass_in, scale);
+        net.output().set_image(pass_dst, scale.exposure);
+        for (int i = 0; i < n_tiles; ++i) {
+            const Tile& t = tiles.tiles[size_t(i)];
+            net.input().set_tile(t.src_x, t.src_y);
+            net.output().set_tile(t.src_x, t.src_y, t.core);
+            net.execute();
+            const TileProgress& report = progress ? progress : m_options.progress;
+            if (report && !report(r * n_tiles + i + 1, passes * n_tiles))
+                throw Cancelled();
+        }
+        if (r > 0)
+            add_rotated_back(pass_dst, r, dst);
     }
+    if (passes > 1)
+        for (int y = 0; y < height; ++y)
+            for (int x = 0; x < width; ++x)
+                for (int c = 0; c < 3; ++c) dst.at(x, y)[c] /= float(passes);
     if (m_model.demodulates()) remodulate(dst, in.albedo);
     if (!staging.empty())
         for (int y = 0; y < height; ++y)
@@ -158,8 +210,9 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     report.tile_count = int(tiles.tiles.size());
     report.overlap_px = tiles.overlap_px;
     report.arena_bytes = net.arena_byte_size();
-    report.flops = net.flops() * report.tile_count;
-    report.executed_flops = net.executed_flops() * report.tile_count;
+    report.flops = net.flops() * report.tile_count * passes;
+    report.executed_flops = net.executed_flops() * report.tile_count * passes;
+    report.passes = passes;
     std::map<std::string, std::map<std::string, int>> kinds;
     for (const auto& op : net.ops())
         if (op->name() != "input" && op->name() != "output")

@@ -28,6 +28,9 @@ struct FilterOptions {
     /// Forces a square tile of this many pixels (rounded up to the alignment); 0 = auto.
     int tile_px = 0;
     bool debug_guards = false;  ///< NaN-filled arena with guard bytes (tests)
+    /// Average the network over the three cyclic rotations of R, G, B (three times
+    /// the cost): equal input channels then give exactly equal output channels.
+    bool rotate_channels = false;
     /// Called after each tile; long runs show it, and it may cancel them.
     TileProgress progress;
 };
@@ -36,6 +39,7 @@ struct FilterReport {
     DataType dtype = DataType::F32;
     float exposure = 1.f;
     bool demodulated = false;  ///< the network saw colour ÷ albedo
+    int passes = 1;            ///< 3 with rotate_channels
     int tile_width = 0, tile_height = 0, tile_count = 0, overlap_px = 0;
     size_t arena_bytes = 0;
     double flops = 0;           ///< logical FLOPs of all tiles (includes overlap)
@@ -60,6 +64,7 @@ public:
 
     const Model& model() const { return m_model; }
     const FilterOptions& options() const { return m_options; }
+    void set_rotate_channels(bool on) { m_options.rotate_channels = on; }
 
     /// Denoises `in` into RGB of `out` (same size; may alias the colour input).
     /// The network for a tile size is built once and kept for the next frame.

@@ -49,15 +49,19 @@ std::string PipelineReport::summary() const
 }
 
 Pipeline::Pipeline(PipelineModels models, const PipelineOptions& options)
-    : m_progress(options.progress), m_config(options.ocio_config),
+    : m_progress(options.progress), m_symmetric(options.symmetric), m_config(options.ocio_config),
       m_yuv(m_config, options.working_space, options.yuv_space)
 {
-    if (models.srd) m_srd = std::make_unique<core::UNetFilter>(std::move(*models.srd), options.filter);
+    core::FilterOptions colour = options.filter;
+    colour.rotate_channels = options.symmetric;
+    if (models.srd) m_srd = std::make_unique<core::UNetFilter>(std::move(*models.srd), colour);
     if (models.mc) m_mc = std::make_unique<core::UNetFilter>(std::move(*models.mc), options.filter);
-    if (models.single) m_single = std::make_unique<core::UNetFilter>(std::move(*models.single), options.filter);
+    if (models.single) m_single = std::make_unique<core::UNetFilter>(std::move(*models.single), colour);
     if (models.srd_variance)
-        m_srd_variance = std::make_unique<core::UNetFilter>(std::move(*models.srd_variance), options.filter);
-    if (models.fast) m_fast = std::make_unique<core::UNetFilter>(std::move(*models.fast), options.filter);
+        m_srd_variance = std::make_unique<core::UNetFilter>(std::move(*models.srd_variance), colour);
+    core::FilterOptions preview = options.filter;
+    preview.rotate_channels = options.symmetric_fast;
+    if (models.fast) m_fast = std::make_unique<core::UNetFilter>(std::move(*models.fast), preview);
 }
 
 core::Features Pipeline::features() const
@@ -109,6 +113,8 @@ PipelineReport Pipeline::run(Mode mode, const core::InputImages& in, const core:
                              const core::ImageView& external_luma, int nthreads, const Progress& progress)
 {
     PipelineReport r;
+    // mc's colour is the output only in mode mc; in a merge only its luminance is.
+    if (m_mc) m_mc->set_rotate_channels(m_symmetric && mode == Mode::MC);
     if (mode == Mode::MC) {
         r.mc = execute(m_mc, "mc", mode, in, dst, nthreads, progress);
         return r;
@@ -144,6 +150,8 @@ PipelineReport Pipeline::run_networks(const core::InputImages& in, const core::I
 {
     PipelineReport r;
     r.srd = execute(srd_for(in, r.srd_choice), "srd", Mode::SRd, in, srd_dst, nthreads, {});
+    // As in the merge, whose row evaluation builds from this: mc plain.
+    if (m_mc) m_mc->set_rotate_channels(false);
     r.mc = execute(m_mc, "mc", Mode::MC, in, mc_dst, nthreads, {});
     return r;
 }

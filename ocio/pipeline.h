@@ -39,6 +39,11 @@ struct PipelineOptions {
     std::string ocio_config;  ///< empty: $OCIO, else specden's shipped config
     std::string working_space = "lin_rec709";
     std::string yuv_space = "yxy_bt709";
+    /// Channel symmetry for the networks whose colour reaches the output (SRd,
+    /// single, fast, and mc in mode mc; not mc's luminance in a merge): see
+    /// FilterOptions::rotate_channels.
+    bool symmetric = false;
+    bool symmetric_fast = false;  ///< the same for the preview network
 };
 
 struct PipelineReport {
@@ -94,6 +99,7 @@ private:
                                const Progress& progress);
 
     Progress m_progress;
+    bool m_symmetric = false;
     ColorConfig m_config;
     YuvTransform m_yuv;
     std::unique_ptr<core::UNetFilter> m_srd, m_mc, m_single, m_fast, m_srd_variance;

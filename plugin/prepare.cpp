@@ -272,6 +272,9 @@ std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, NetworksWanted
     po.ocio_config = opt.ocio_config;
     po.working_space = opt.working_space;
     po.yuv_space = opt.yuv_space;
+    // Default: symmetric everywhere but in the preview network, whose point is speed.
+    po.symmetric = opt.symmetric != 0;
+    po.symmetric_fast = opt.symmetric > 0;
     ocio::PipelineModels models;
     if (wanted.srd) {
         models.srd = load_model(opt.model, "srd");

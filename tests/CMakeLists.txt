@@ -12,6 +12,7 @@ add_executable(specden_tests
   grey_test.cpp
   layers_test.cpp
   sequence_test.cpp
+  symmetry_test.cpp
   denoise_test.cpp
   metrics_test.cpp
   model_regression_test.cpp

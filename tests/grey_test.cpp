@@ -66,11 +66,12 @@ Spread channel_spread(const OIIO::ImageBuf& img)
     return r;
 }
 
-Options fp32(const std::string& model = {})
+Options fp32(const std::string& model = {}, int symmetric = -1)
 {
     Options o;
     o.precision = "fp32";
     o.model = model;
+    o.symmetric = symmetric;
     return o;
 }
 
@@ -84,19 +85,34 @@ TEST_CASE("grey: an input with R = G = B and a grey albedo comes out with little
     make_grey(src, "Albedo.R", "Albedo.G", "Albedo.B");
     REQUIRE(channel_spread(src).mean < 1e-3);  // grey in
 
+    // The default (symmetric: SRd averaged over the rotations of R, G, B) keeps a
+    // grey input grey up to float rounding, whatever the weights: the issue's
+    // target is mean 0.01, 99th percentile 0.05.
     OIIO::ImageBuf out;
     REQUIRE_MESSAGE(denoise(out, src, {}, fp32()), out.geterror());
     const Spread shipped = channel_spread(out);
-    // Measured on the shipped models: mean 0.113, 99th percentile 0.349 on this dark,
-    // glassy crop (the issue's target, 0.01 and 0.05, is not reached yet: see README).
     MESSAGE("R = G = B input: output spread mean ", shipped.mean, ", p99 ", shipped.p99);
-    CHECK(shipped.mean < 0.17);
-    CHECK(shipped.p99 < 0.5);
+    CHECK(shipped.mean < 1e-4);
+    CHECK(shipped.p99 < 1e-3);
 
+    // One pass of the shipped SRd invents some colour on this dark, glassy crop
+    // (measured: mean 0.113, p99 0.349), and an untrained network much more; the
+    // bound fails both, and symmetry makes even the untrained network grey.
+    OIIO::ImageBuf one_pass;
+    REQUIRE(denoise(one_pass, src, {}, fp32({}, 0)));
+    MESSAGE("one pass: spread mean ", channel_spread(one_pass).mean, ", p99 ", channel_spread(one_pass).p99);
+    CHECK_FALSE(channel_spread(one_pass).mean < 1e-4);
+    CHECK(channel_spread(one_pass).mean < 0.17);
     OIIO::ImageBuf invented;
-    REQUIRE(denoise(invented, src, {}, fp32(untrained_model())));
-    const Spread untrained = channel_spread(invented);
-    CHECK_FALSE(untrained.mean < 0.17);  // the bound fails a network that invents colour
+    REQUIRE(denoise(invented, src, {}, fp32(untrained_model(), 0)));
+    CHECK_FALSE(channel_spread(invented).mean < 0.17);
+    // (Mode srd: in a merge, pixels where an untrained SRd's luminance is near 0
+    // fall back to mc's colour.)
+    Options symmetric = fp32(untrained_model(), 1);
+    symmetric.mode = "srd";
+    OIIO::ImageBuf symmetric_untrained;
+    REQUIRE(denoise(symmetric_untrained, src, {}, symmetric));
+    CHECK(channel_spread(symmetric_untrained).mean < 1e-4);
 }
 
 TEST_CASE("grey: on a crop of a grey scene the output's chroma error is at most 0.1x the noisy input's")
@@ -114,7 +130,9 @@ TEST_CASE("grey: on a crop of a grey scene the output's chroma error is at most 
         return measure_image("output", out, ref, config).chroma_mse / noisy_chroma;
     };
     const double shipped = chroma_ratio(fp32());
-    MESSAGE("grey crop: output chroma MSE / noisy = ", shipped);  // measured 0.055
+    MESSAGE("grey crop: output chroma MSE / noisy = ", shipped);
     CHECK(shipped <= 0.1);
+    // The input here is not R = G = B (colour noise), so symmetry alone does not
+    // make an untrained network pass.
     CHECK_FALSE(chroma_ratio(fp32(untrained_model())) <= 0.1);
 }

@@ -168,6 +168,11 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
         if (s.aux.samples_per_pixel <= 0) SPECDEN_ERROR("--denoise:spp=", m.at("spp"), ": expected a positive count");
     }
     if (m.count("varmodel")) opt.variance_model = m.at("varmodel");
+    if (m.count("symmetric")) {
+        const std::string v = m.at("symmetric");
+        if (v != "0" && v != "1") SPECDEN_ERROR("--denoise:symmetric=", v, ": expected 0 or 1");
+        opt.symmetric = v == "1" ? 1 : 0;
+    }
     if (m.count("precision")) opt.precision = m.at("precision");
     if (m.count("exposure")) opt.exposure = to_float("--denoise", "exposure", m.at("exposure"));
     if (m.count("maxmem")) opt.max_memory_mb = to_int("--denoise", "maxmem", m.at("maxmem"));
@@ -249,6 +254,7 @@ const std::vector<Command>& commands()
           {"depthch", "name", "discovered", "depth channel, e.g. P.Z"},
           {"variancech", "names", "discovered", "per-sample variance channels, e.g. Variance.R,Variance.G,Variance.B"},
           {"spp", "N", "samplesPerPixel", "samples per pixel, which turn variance into the pixel's noise"},
+          {"symmetric", "0|1", "1 (0 in mode fast)", "average the colour network over the rotations of R, G, B: grey stays exactly grey (3x its cost)"},
           {"varmodel", "path|none", "models/srd_var.safetensors if shipped", "SRd weights used when the render has variance"}},
          denoise_command},
         {"-o", 1, "FILE", "Write the top image (temporary file, then rename)", true,

@@ -31,6 +31,7 @@ int run_eval(const std::vector<std::string>& args)
     ap.arg("-o FILE").dest("output").help("Write the table to FILE instead of stdout").defaultval("");
     ap.arg("--model FILE").help("SRd weights (default: shipped srd)").defaultval("");
     ap.arg("--variance-model FILE").dest("variance_model").help("SRd weights for renders with variance (default: models/srd_var.safetensors if present; none: never)").defaultval("");
+    ap.arg("--symmetric 0|1").help("Average the colour networks over the rotations of R, G, B (see --denoise:symmetric; default as there)").defaultval("auto");
     ap.arg("--mc-model FILE").dest("mc_model").help("Secondary denoiser weights (default: shipped mc)").defaultval("");
     ap.arg("--fast-model FILE").dest("fast_model").help("Preview network weights: adds its row (default: models/fast.safetensors if present)").defaultval("");
     ap.arg("--single-model FILE").dest("single_model").help("All-in-one network weights: adds its row (default: models/aio.safetensors if present)").defaultval("");
@@ -71,6 +72,9 @@ int run_eval(const std::vector<std::string>& args)
     opt.model = ap["model"].get();
     opt.mc_model = ap["mc_model"].get();
     opt.variance_model = ap["variance_model"].get();
+    opt.symmetric = ap["symmetric"].get() == "auto" ? -1 : ap["symmetric"].get() == "1" ? 1 : 0;
+    if (ap["symmetric"].get() != "auto" && ap["symmetric"].get() != "0" && ap["symmetric"].get() != "1")
+        SPECDEN_ERROR("--symmetric ", ap["symmetric"].get(), ": expected 0, 1 or auto");
     opt.single_model = ap["single_model"].get();
     opt.fast_model = ap["fast_model"].get();
     opt.precision = ap["precision"].get();

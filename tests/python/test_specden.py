@@ -171,8 +171,8 @@ def test_progress_reports_every_tile_and_false_cancels(inputs):
         return True
     d = specden.Denoiser(precision="fp32", max_memory_mb=1024)
     d.run(**inputs, progress=record)
-    assert [c[0] for c in calls] == ["srd", "mc"]  # one tile each for 64 x 64
-    assert all(done == total for _, done, total in calls)
+    # One tile each for 64 x 64; SRd runs it once per rotation of R, G, B (symmetric).
+    assert calls == [("srd", 1, 3), ("srd", 2, 3), ("srd", 3, 3), ("mc", 1, 1)]
 
     seen = []
     def stop(network, done, total):

@@ -85,6 +85,12 @@ struct Options {
     /// Empty: the result replaces R, G, B. Otherwise it is added as the channels
     /// "<layer>.R", "<layer>.G", "<layer>.B" and the input's RGB is kept.
     std::string layer;
+    /// Run the colour network over the three cyclic rotations of R, G, B and average
+    /// the results turned back: a grey input (R = G = B) then comes out exactly grey.
+    /// Costs three times the colour network (SRd in the merge: 1.7x the merge), and
+    /// gains quality too (see the README's Results). -1 (default): on in every mode
+    /// but "fast", whose point is speed; 0: off; 1: on.
+    int symmetric = -1;
     /// Progress and cancellation for every run (see Progress).
     Progress progress;
 };
