@@ -2,6 +2,8 @@
 // The library call and the command on real fixtures: results, and bad input.
 #include "plugin/cli/chain.h"
 #include "core/error.h"
+#include "core/features.h"
+#include "core/unet.h"
 #include "specden/denoise.h"
 
 #include <OpenImageIO/imagebufalgo.h>
@@ -125,6 +127,46 @@ TEST_CASE("denoise: mode single runs the all-in-one network alone")
     OIIO::ImageBuf dst;
     CHECK_FALSE(denoise(dst, src, {}, single));
     CHECK(dst.geterror().find("missing-aio.safetensors") != std::string::npos);
+}
+
+TEST_CASE("denoise: mode fast runs the shipped preview network alone, at a quarter of srd's FLOPs")
+{
+    OIIO::ImageBuf src(fixture);
+    Options fast;
+    fast.mode = "fast";
+    fast.model = fast.mc_model = "not-loaded.safetensors";  // fast needs neither
+    Report report;
+    OIIO::ImageBuf a;
+    REQUIRE_MESSAGE(denoise(a, src, {}, fast, {}, 0, &report), a.geterror());
+    CHECK(report.summary.find("network fast") != std::string::npos);
+    CHECK(report.model_trained);
+    // It denoises: closer to the reference than the 16-spp input is.
+    OIIO::ImageBuf ref(std::string(SPECDEN_TEST_DATA) + "/glass64_ref.exr");
+    const OIIO::ROI rgb(0, 64, 0, 64, 0, 1, 0, 3);
+    const double noisy_rms = OIIO::ImageBufAlgo::compare(src, ref, 0, 0, rgb).rms_error;
+    const double fast_rms = OIIO::ImageBufAlgo::compare(a, ref, 0, 0, rgb).rms_error;
+    CHECK(fast_rms < 0.7 * noisy_rms);
+
+    const core::UNetDesc f = core::UNetDesc::fast(), s = core::UNetDesc::srd();
+    auto flops_per_pixel = [](const core::UNetDesc& d) {
+        double sum = 0;
+        const auto layers = d.conv_layers(core::Features::all().channels());
+        // Each conv runs at the resolution of its level: full for the first two and
+        // the last three, then a quarter per pooling (read off the layer names).
+        for (const auto& l : layers) {
+            int level = 0;
+            if (l.name.rfind("enc_conv", 0) == 0) level = std::max(0, std::atoi(l.name.c_str() + 8) - 1);
+            if (l.name.rfind("dec_conv", 0) == 0) level = std::max(0, std::atoi(l.name.c_str() + 8) - 1);
+            sum += 2.0 * 9 * l.in_channels * l.out_channels / std::pow(4.0, level);
+        }
+        return sum;
+    };
+    CHECK(flops_per_pixel(f) <= 0.25 * flops_per_pixel(s));
+
+    fast.fast_model = "missing-fast.safetensors";
+    OIIO::ImageBuf dst;
+    CHECK_FALSE(denoise(dst, src, {}, fast));
+    CHECK(dst.geterror().find("missing-fast.safetensors") != std::string::npos);
 }
 
 TEST_CASE("denoise: missing channels, mismatched AOVs and bad models are errors on dst")
