@@ -81,7 +81,7 @@ Wrapped wrap(py::array a, const char* name, std::initializer_list<int> channels,
 
 specden::Options options_from(const std::string& mode, const std::string& precision, float exposure,
                               int max_memory_mb, const std::optional<std::string>& model,
-                              const std::optional<std::string>& mc_model)
+                              const std::optional<std::string>& mc_model, const std::optional<bool>& symmetric)
 {
     specden::Options o;
     o.mode = mode;
@@ -91,6 +91,7 @@ specden::Options options_from(const std::string& mode, const std::string& precis
     // model= names the mode's own network: SRd's, or the preview network's.
     if (model) (mode == "fast" ? o.fast_model : o.model) = *model;
     if (mc_model) o.mc_model = *mc_model;
+    if (symmetric) o.symmetric = *symmetric ? 1 : 0;
     return o;
 }
 
@@ -215,12 +216,13 @@ PYBIND11_MODULE(specden, m)
                            "Loads the models once; run() denoises one frame. For hosts that run per frame.")
         .def(py::init([](const std::string& mode, const std::string& precision, float exposure,
                          int max_memory_mb, const std::optional<std::string>& model,
-                         const std::optional<std::string>& mc_model) {
+                         const std::optional<std::string>& mc_model, const std::optional<bool>& symmetric) {
                  return std::make_unique<PyDenoiser>(
-                     options_from(mode, precision, exposure, max_memory_mb, model, mc_model));
+                     options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric));
              }),
              py::kw_only(), py::arg("mode") = "merged", py::arg("precision") = "auto", py::arg("exposure") = 0.f,
-             py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(), py::arg("mc_model") = py::none())
+             py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(), py::arg("mc_model") = py::none(),
+             py::arg("symmetric") = py::none())
         .def("run", &PyDenoiser::run, py::arg("color"), py::arg("albedo") = py::none(),
              py::arg("normal") = py::none(), py::arg("depth") = py::none(), py::kw_only(),
              py::arg("variance") = py::none(), py::arg("spp") = 0, py::arg("progress") = py::none(),
@@ -234,15 +236,15 @@ PYBIND11_MODULE(specden, m)
            const std::optional<py::array>& depth, const std::optional<py::array>& variance, int spp,
            const std::string& mode, const std::string& precision, float exposure, int max_memory_mb,
            const std::optional<std::string>& model, const std::optional<std::string>& mc_model,
-           const py::object& progress) {
-            PyDenoiser d(options_from(mode, precision, exposure, max_memory_mb, model, mc_model));
+           const std::optional<bool>& symmetric, const py::object& progress) {
+            PyDenoiser d(options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric));
             return d.run(color, albedo, normal, depth, variance, spp, progress);
         },
         py::arg("color"), py::arg("albedo") = py::none(), py::arg("normal") = py::none(),
         py::arg("depth") = py::none(), py::kw_only(), py::arg("variance") = py::none(), py::arg("spp") = 0,
         py::arg("mode") = "merged", py::arg("precision") = "auto",
         py::arg("exposure") = 0.f, py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(),
-        py::arg("mc_model") = py::none(), py::arg("progress") = py::none(),
+        py::arg("mc_model") = py::none(), py::arg("symmetric") = py::none(), py::arg("progress") = py::none(),
         "Denoises colour (H x W x 3 or x 4; float16, float32 or float64; any strides) with optional albedo,\n"
         "normal (H x W x 3) and depth (H x W or H x W x 1); variance (H x W x 3, per sample, with spp) picks\n"
         "the model with the variance feature where one is installed. Returns a float32 array of colour's shape.\n"
