@@ -34,8 +34,8 @@ target_compile_definitions(specden_tests PRIVATE
   SPECDEN_TEST_MODEL="${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors"
   # What the shipped models must at least achieve on the fixture: about half of
   # what they measured when shipped (+8.9 dB merged PSNR, 5.8x lower SRd chroma MSE).
-  SPECDEN_MIN_PSNR_GAIN_DB=3.5
-  SPECDEN_MIN_CHROMA_FACTOR=2.5)
+  SPECDEN_MIN_PSNR_GAIN_DB=8.5
+  SPECDEN_MIN_CHROMA_FACTOR=5.5)
 doctest_discover_tests(specden_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 find_package(Python3 COMPONENTS Interpreter)

@@ -96,7 +96,7 @@ TEST_CASE("grey: an input with R = G = B and a grey albedo comes out with little
     CHECK(shipped.p99 < 1e-3);
 
     // One pass of the shipped SRd invents some colour on this dark, glassy crop
-    // (measured: mean 0.113, p99 0.349), and an untrained network much more; the
+    // (measured: mean 0.100, p99 0.303), and an untrained network much more; the
     // bound fails both, and symmetry makes even the untrained network grey.
     OIIO::ImageBuf one_pass;
     REQUIRE(denoise(one_pass, src, {}, fp32({}, 0)));

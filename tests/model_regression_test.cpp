@@ -23,9 +23,11 @@ TEST_CASE("models: the shipped models beat the noisy input by the stated margins
     REQUIRE(merged.name == "merged");
     MESSAGE("PSNR noisy " << noisy.psnr << ", SRd " << srd.psnr << ", merged " << merged.psnr
                           << "; chroma MSE noisy " << noisy.chroma_mse << ", SRd " << srd.chroma_mse);
-    // Margins: about half of what the shipped models measured on this crop when
-    // they were trained (see the README), so noise in retraining passes and a
-    // broken model does not.
+    // Margins, measured: the shipped models gain 9.25 dB and 6.5x chroma here; the
+    // retrained variants of this session's comparisons (srd stages 4 and 5, mc
+    // retrained with either loss) gained 9.0-9.25 dB and 6.3-6.5x. The bounds sit
+    // 0.5 dB and 0.8x below the weakest of them, so retraining noise passes and a
+    // model that lost a tenth of its gain does not.
     CHECK(merged.psnr - noisy.psnr >= SPECDEN_MIN_PSNR_GAIN_DB);
     CHECK(srd.chroma_mse * SPECDEN_MIN_CHROMA_FACTOR <= noisy.chroma_mse);
 }

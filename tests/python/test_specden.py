@@ -43,15 +43,19 @@ def merged(inputs):
     return specden.denoise(**inputs, precision="fp32")
 
 
-def test_equals_the_cpp_library_on_the_fixture(inputs, merged):
+def command_rgb(denoise):
+    """RGB of the command's result for the fixture, with `denoise` as the --denoise step."""
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "out.exr")
         # The command has its own sanitizer runtime in the sanitizer build: no preload.
         env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
-        # Without variance given, the Python call runs the model without it.
-        subprocess.run([CLI, FIXTURE, "--denoise:precision=fp32:varmodel=none", "-o:datatype=float", out],
-                       check=True, capture_output=True, env=env)
-        want = channels(out, ["R", "G", "B"])
+        subprocess.run([CLI, FIXTURE, denoise, "-o:datatype=float", out], check=True, capture_output=True, env=env)
+        return channels(out, ["R", "G", "B"])
+
+
+def test_equals_the_cpp_library_on_the_fixture(inputs, merged):
+    # Without variance given, the Python call runs the model without it.
+    want = command_rgb("--denoise:precision=fp32:varmodel=none")
     assert merged.dtype == np.float32 and merged.shape == inputs["color"].shape
     np.testing.assert_array_equal(merged, want)
     assert np.abs(merged - inputs["color"]).mean() > 1e-3  # it denoised
@@ -75,14 +79,8 @@ def test_variance_with_spp_equals_the_command_on_the_whole_file(inputs):
     with pytest.raises(ValueError, match="spp"):
         specden.denoise(**inputs, variance=variance)
     got = specden.denoise(**inputs, variance=variance, spp=16, precision="fp32")
-    with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "out.exr")
-        env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
-        # The command finds Variance.* and samplesPerPixel in the file itself.
-        subprocess.run([CLI, FIXTURE, "--denoise:precision=fp32", "-o:datatype=float", out],
-                       check=True, capture_output=True, env=env)
-        want = channels(out, ["R", "G", "B"])
-    np.testing.assert_array_equal(got, want)
+    # The command finds Variance.* and samplesPerPixel in the file itself.
+    np.testing.assert_array_equal(got, command_rgb("--denoise:precision=fp32"))
 
 
 @pytest.mark.parametrize("dtype", [np.float16, np.float32, np.float64])
