@@ -43,7 +43,7 @@ if(Python3_FOUND)
   add_test(NAME "weights: shipped models read by the safetensors rules (python)"
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/read_safetensors.py
                    ${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors ${SPECDEN_SOURCE_MODELS_DIR}/mc.safetensors
-                   ${SPECDEN_SOURCE_MODELS_DIR}/fast.safetensors)
+                   ${SPECDEN_SOURCE_MODELS_DIR}/fast.safetensors ${SPECDEN_SOURCE_MODELS_DIR}/aio.safetensors)
 endif()
 add_test(NAME "ocio: shipped config passes ociocheck"
          COMMAND ociocheck --iconfig ${PROJECT_SOURCE_DIR}/ocio/config/specden.ocio)

@@ -237,7 +237,7 @@ const std::vector<Command>& commands()
          {{"mode", "name", "merged", "merged (the paper's), srd, mc, keep-luma, external-luma (needs --luma), single (needs :singlemodel=) or fast (the preview network)"},
           {"model", "path", "models/srd.safetensors", "SRd weights file"},
           {"mcmodel", "path", "models/mc.safetensors", "secondary denoiser weights file"},
-          {"singlemodel", "path", "models/aio.safetensors (not shipped)", "all-in-one network weights file (mode single)"},
+          {"singlemodel", "path", "models/aio.safetensors", "all-in-one network weights file (mode single)"},
           {"fastmodel", "path", "models/fast.safetensors", "preview network weights file (mode fast)"},
           {"ocio", "path", "$OCIO, else specden's", "OCIO config for the YUV merge"},
           {"colorspace", "name", "lin_rec709", "working colour space of the image"},

@@ -49,8 +49,8 @@ using Progress = std::function<bool(const char* network, int done, int total)>;
 
 struct Options {
     /// "merged" (default: SRd colour + secondary denoiser luminance, the paper's
-    /// pipeline), "single" (an all-in-one network alone, from single_model; none is
-    /// shipped, see the README), "srd", "mc" (secondary alone),
+    /// pipeline), "single" (the all-in-one network alone, from single_model; it beats
+    /// the merge at 16 spp, not yet at 64, see the README), "srd", "mc" (secondary alone),
     /// "keep-luma" (SRd colour + the input's own luminance), "external-luma" (SRd
     /// colour + luminance of Aux::luma) or "fast" (the preview network alone, from
     /// fast_model: a quarter of srd's FLOPs, for interactive use).
@@ -65,7 +65,7 @@ struct Options {
     /// Secondary denoiser weights; empty = the shipped models/mc.safetensors.
     std::string mc_model;
     /// All-in-one network weights for mode "single"; empty = models/aio.safetensors
-    /// (not shipped: the attempt did not beat SRd, see the README).
+    /// (shipped).
     std::string single_model;
     /// Preview network weights for mode "fast"; empty = the shipped models/fast.safetensors.
     std::string fast_model;
