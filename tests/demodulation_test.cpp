@@ -60,15 +60,9 @@ TEST_CASE("demodulation: a demodulating model denoises colour / albedo and multi
     CHECK(demod.demodulates());
     CHECK(!plain.demodulates());
     const int w = 48, h = 40;
-    std::vector<float> color = test::random_values(size_t(w) * h * 3, 1, 0.f, 2.f);
-    std::vector<float> albedo = test::random_values(size_t(w) * h * 3, 2, 0.f, 1.f);
-    std::vector<float> normal = test::random_values(size_t(w) * h * 3, 3);
-    std::vector<float> depth = test::random_values(size_t(w) * h, 4, 0.f, 5.f);
-    core::InputImages in;
-    in.color = core::ImageView::packed(color.data(), w, h, 3);
-    in.albedo = core::ImageView::packed(albedo.data(), w, h, 3);
-    in.normal = core::ImageView::packed(normal.data(), w, h, 3);
-    in.depth = core::ImageView::packed(depth.data(), w, h, 1);
+    test::RandomImages images(w, h, 5.f);
+    const std::vector<float>& color = images.color;
+    const core::InputImages in = images.views();
     core::FilterOptions fo;
     fo.precision = core::Precision::FP32;
 

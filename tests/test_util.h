@@ -3,6 +3,7 @@
 #pragma once
 
 #include "core/bf16.h"
+#include "core/input_process.h"
 #include "core/tensor_desc.h"
 #include "reference/naive.h"
 
@@ -88,5 +89,30 @@ inline std::vector<float> bf16_rounded(std::vector<float> v)
         x = core::float_from_bf16(core::bf16_from_float(x));
     return v;
 }
+
+/// Seeded random colour (0..2), albedo (0..1), normal, depth (0..depth_max) and
+/// variance (0..4) of one size, with the views a filter takes.
+struct RandomImages {
+    int width, height;
+    std::vector<float> color, albedo, normal, depth, variance;
+    RandomImages(int w, int h, float depth_max)
+        : width(w), height(h), color(random_values(size_t(w) * h * 3, 1, 0.f, 2.f)),
+          albedo(random_values(size_t(w) * h * 3, 2, 0.f, 1.f)), normal(random_values(size_t(w) * h * 3, 3)),
+          depth(random_values(size_t(w) * h, 4, 0.f, depth_max)),
+          variance(random_values(size_t(w) * h * 3, 5, 0.f, 4.f))
+    {
+    }
+    /// Colour, albedo, normal and depth; variance too when asked.
+    core::InputImages views(bool with_variance = false)
+    {
+        core::InputImages in;
+        in.color = core::ImageView::packed(color.data(), width, height, 3);
+        in.albedo = core::ImageView::packed(albedo.data(), width, height, 3);
+        in.normal = core::ImageView::packed(normal.data(), width, height, 3);
+        in.depth = core::ImageView::packed(depth.data(), width, height, 1);
+        if (with_variance) in.variance = core::ImageView::packed(variance.data(), width, height, 3);
+        return in;
+    }
+};
 
 }  // namespace specden::test
