@@ -7,13 +7,14 @@ specden=$1; src=$2
 tmp=$(mktemp -d /tmp/specden_perm.XXXXXX)
 trap 'chmod -R u+rwX "$tmp"; rm -rf "$tmp"' EXIT
 # Everything the run needs, where nobody can reach it (the clone may sit under /root).
-mkdir -p "$tmp/bin" "$tmp/models" "$tmp/in" "$tmp/out"
+mkdir -p "$tmp/bin" "$tmp/models" "$tmp/ocio" "$tmp/in" "$tmp/out"
 cp "$specden" "$tmp/bin/specden"
 cp "$src"/models/*.safetensors "$tmp/models/"
+cp "$src"/ocio/config/* "$tmp/ocio/"
 cp "$src/tests/data/glass64_spp0016.exr" "$tmp/in/ok.exr"
 cp "$src/tests/data/glass64_spp0016.exr" "$tmp/in/secret.exr"
-chmod 755 "$tmp" "$tmp/bin" "$tmp/models" "$tmp/in" "$tmp/out"
-chmod 644 "$tmp"/models/* "$tmp/in/ok.exr"
+chmod 755 "$tmp" "$tmp/bin" "$tmp/models" "$tmp/ocio" "$tmp/in" "$tmp/out"
+chmod 644 "$tmp"/models/* "$tmp"/ocio/* "$tmp/in/ok.exr"
 chmod 000 "$tmp/in/secret.exr"
 echo "keep me" > "$tmp/out/existing.exr"
 chmod 555 "$tmp/out"  # nobody may not write here
@@ -23,7 +24,7 @@ if [ "$(id -u)" -eq 0 ]; then
 else
   as_user=()
 fi
-run() { env SPECDEN_MODELS="$tmp/models" "${as_user[@]}" "$tmp/bin/specden" "$@"; }
+run() { env SPECDEN_MODELS="$tmp/models" OCIO="$tmp/ocio/specden.ocio" "${as_user[@]}" "$tmp/bin/specden" "$@"; }
 fail() { echo "permissions_test: $*"; exit 1; }
 
 # 1. An unreadable input: a clear error naming it, a non-zero status.
