@@ -192,6 +192,38 @@ std::vector<EvalCase> find_eval_cases(const std::string& dir, const std::string&
     return cases;
 }
 
+std::vector<EvalCase> find_eval_cases(const std::vector<std::string>& dirs, const std::string& scenes)
+{
+    if (dirs.size() == 1) return find_eval_cases(dirs.front(), scenes);
+    SPECDEN_CHECK(!dirs.empty());
+    std::vector<EvalCase> cases;
+    std::map<std::string, std::string> folder_of;  // scene name -> its folder
+    for (const std::string& dir : dirs) {
+        std::vector<EvalCase> found;
+        try {
+            found = find_eval_cases(dir, scenes);
+        } catch (const Error&) {
+            // A folder may hold none of the selected scenes; only all of them empty is an error.
+            if (!fs::is_directory(dir)) throw;
+            continue;
+        }
+        for (const EvalCase& c : found) {
+            const std::string folder = fs::path(c.ref_path).parent_path().string();
+            auto [it, added] = folder_of.emplace(c.scene, folder);
+            if (!added && it->second != folder)
+                SPECDEN_ERROR("scene ", c.scene, " is in two datasets: ", it->second, " and ", folder);
+            cases.push_back(c);
+        }
+    }
+    if (cases.empty())
+        SPECDEN_ERROR(OIIO::Strutil::join(dirs, ", "), ": no scene folders with ref.exr and sppNNNN.exr",
+                      scenes.empty() ? "" : " among scenes " + scenes);
+    std::sort(cases.begin(), cases.end(), [](const EvalCase& a, const EvalCase& b) {
+        return std::tie(a.spp, a.scene) < std::tie(b.spp, b.scene);
+    });
+    return cases;
+}
+
 std::vector<MetricRow> average_rows(const std::vector<std::vector<MetricRow>>& per_image)
 {
     SPECDEN_CHECK(!per_image.empty());

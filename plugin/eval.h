@@ -48,6 +48,10 @@ MetricRow measure_image(const std::string& name, const OIIO::ImageBuf& image, co
 /// matched against the number at the end of the folder name.
 std::vector<EvalCase> find_eval_cases(const std::string& dir, const std::string& scenes);
 
+/// The same over several folders (the shared dataset and renders of one's own): a scene
+/// name found in two of them is an error naming both, since ids select the splits.
+std::vector<EvalCase> find_eval_cases(const std::vector<std::string>& dirs, const std::string& scenes);
+
 struct EvalGroup {
     std::string label;  ///< e.g. "16 spp"
     int images = 0;

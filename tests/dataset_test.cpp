@@ -34,7 +34,7 @@ TEST_CASE("dataset: scenes are split, crops are deterministic and augmentation k
 {
     const fs::path root = make_dataset("specden_dataset_ok");
     DatasetOptions o;
-    o.dir = root.string();
+    o.dirs = {root.string()};
     o.val_scenes = "2";
     Dataset d(o);
     CHECK(d.scene_count() == 1);
@@ -74,7 +74,7 @@ TEST_CASE("dataset: a truncated or incomplete file is an error naming it")
 {
     const fs::path root = make_dataset("specden_dataset_bad");
     DatasetOptions o;
-    o.dir = root.string();
+    o.dirs = {root.string()};
     {
         // Truncate one noisy render to half its bytes.
         const fs::path f = root / "scene_1" / "spp0016.exr";
@@ -102,7 +102,7 @@ TEST_CASE("dataset: grey scenes train towards an achromatic target, other scenes
 {
     const fs::path root = make_dataset("specden_dataset_grey");
     DatasetOptions o;
-    o.dir = root.string();
+    o.dirs = {root.string()};
     o.grey_scenes = "2";
     Dataset grey(o);
     CHECK(grey.scene_count() == 2);

@@ -148,7 +148,7 @@ TEST_CASE("demodulation: training crops hold colour and reference divided by the
     fs::copy_file(data / "glass64_ref.exr", root / "scene_1" / "ref.exr");
     fs::copy_file(data / "glass64_spp0016.exr", root / "scene_1" / "spp0016.exr");
     DatasetOptions o;
-    o.dir = root.string();
+    o.dirs = {root.string()};
     o.grey_scenes = "";
     o.features = core::Features{true, false, false, false};  // albedo read for the division only
     Dataset plain(o);

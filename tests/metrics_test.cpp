@@ -129,6 +129,32 @@ TEST_CASE("eval: dataset folders are discovered, filtered by scene id and groupe
     fs::remove_all(root);
 }
 
+TEST_CASE("eval: several dataset folders are searched together, and a scene in two of them is an error")
+{
+    const fs::path root = fs::temp_directory_path() / "specden_eval_folders";
+    fs::remove_all(root);
+    auto scene = [&](const char* folder, const char* name) {
+        fs::create_directories(root / folder / name);
+        for (const char* f : {"ref.exr", "spp0016.exr"})
+            std::ofstream(root / folder / name / f) << "x";
+    };
+    scene("shared", "scene_1012");
+    scene("shared", "scene_3000");
+    scene("own", "scene_5000");
+    const std::vector<std::string> both{(root / "shared").string(), (root / "own").string()};
+    CHECK(find_eval_cases(both, "").size() == 3);
+    // A folder holding none of the selected scenes is fine while another holds some.
+    const std::vector<EvalCase> own = find_eval_cases(both, "5000-5999");
+    REQUIRE(own.size() == 1);
+    CHECK(own[0].scene == "scene_5000");
+    CHECK_THROWS_WITH_AS(find_eval_cases(both, "7000"), doctest::Contains("among scenes 7000"), Error);
+    CHECK_THROWS_WITH_AS(find_eval_cases({both[0], (root / "missing").string()}, ""),
+                         doctest::Contains("missing: not a folder"), Error);
+    scene("own", "scene_1012");
+    CHECK_THROWS_WITH_AS(find_eval_cases(both, ""), doctest::Contains("scene_1012 is in two datasets"), Error);
+    fs::remove_all(root);
+}
+
 TEST_CASE("metrics: the detail scores tell kept, blurred, invented and misplaced texture apart")
 {
     const int w = 48, h = 40;

@@ -25,7 +25,10 @@ int run_eval(const std::vector<std::string>& args)
         .exit_on_error(false);
     ap.arg("filename").hidden().action([&](OIIO::cspan<const char*> a) { noisy.emplace_back(a[0]); });
     ap.arg("--ref FILE").help("Reference for the noisy images given").defaultval("");
-    ap.arg("--dataset DIR").help("Evaluate every scene folder below DIR (ref.exr + sppNNNN.exr)").defaultval("");
+    std::vector<std::string> datasets;
+    ap.arg("--dataset DIR")
+        .help("Evaluate every scene folder below DIR (ref.exr + sppNNNN.exr); repeat for several")
+        .action([&](OIIO::cspan<const char*> a) { datasets.emplace_back(a[0]); });
     ap.arg("--scenes LIST").help("Scene ids and ranges to take, e.g. 1012-1015").defaultval("");
     ap.arg("--format FMT").help("md, csv or json").defaultval("md");
     ap.arg("-o FILE").dest("output").help("Write the table to FILE instead of stdout").defaultval("");
@@ -46,8 +49,8 @@ int run_eval(const std::vector<std::string>& args)
     if (ap.parse_args(int(argv.size()), argv.data()) < 0)
         SPECDEN_ERROR("eval: ", ap.geterror());
 
-    const std::string ref = ap["ref"].get(), dataset = ap["dataset"].get();
-    if (ref.empty() == dataset.empty())
+    const std::string ref = ap["ref"].get();
+    if (ref.empty() == datasets.empty())
         SPECDEN_ERROR("eval: give either --ref REF.exr with noisy images, or --dataset DIR");
     if (!ref.empty() && noisy.empty())
         SPECDEN_ERROR("eval: --ref needs at least one noisy image");
@@ -56,8 +59,8 @@ int run_eval(const std::vector<std::string>& args)
         SPECDEN_ERROR("eval: unknown format \"", format, "\" (expected md, csv or json)");
 
     std::vector<EvalCase> cases;
-    if (!dataset.empty()) {
-        cases = find_eval_cases(dataset, ap["scenes"].get());
+    if (!datasets.empty()) {
+        cases = find_eval_cases(datasets, ap["scenes"].get());
     } else {
         for (const auto& n : noisy) {
             if (!std::filesystem::exists(n)) SPECDEN_ERROR(n, ": no such file");

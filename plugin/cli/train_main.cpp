@@ -93,7 +93,10 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.intro("specden-train -- trains a specden network on spectral renders")
         .usage("specden-train --data DIR -o OUT.safetensors [options]")
         .exit_on_error(false);
-    ap.arg("--data DIR").help("Dataset folder: scene folders with ref.exr and sppNNNN.exr").defaultval("");
+    std::vector<std::string> data;
+    ap.arg("--data DIR")
+        .help("Dataset folder: scene folders with ref.exr and sppNNNN.exr (repeat for several, e.g. your own renders)")
+        .action([&](OIIO::cspan<const char*> a) { data.emplace_back(a[0]); });
     ap.arg("--val-scenes LIST").dest("val_scenes").help("Scene ids held out for validation, e.g. 1012-1015").defaultval("");
     ap.arg("--grey-scenes LIST").dest("grey_scenes").help("Scene ids whose target is made achromatic (R = G = B = Y of the reference): the dataset's grey scenes; \"\" for none").defaultval("2000-2999");
     ap.arg("--net NAME").help("srd, balanced, fast, or a JSON file with a network description").defaultval("srd");
@@ -121,13 +124,14 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("-o FILE").dest("output").help("Trained weights file to write").defaultval("");
     if (ap.parse_args(argc, argv) < 0)
         SPECDEN_ERROR(ap.geterror());
-    const std::string data = ap["data"].get(), output = ap["output"].get();
+    const std::string output = ap["output"].get();
     if (data.empty() || output.empty())
         SPECDEN_ERROR("--data DIR and -o OUT.safetensors are required (see --help)");
     const std::string checkpoint_opt = ap["checkpoint"].get();
     const std::string checkpoint = checkpoint_opt.empty() ? output + ".ckpt" : checkpoint_opt;
-    if (fs::exists(output) && fs::equivalent(output, data))
-        SPECDEN_ERROR(output, ": output is the dataset folder");
+    for (const std::string& d : data)
+        if (fs::exists(output) && fs::exists(d) && fs::equivalent(output, d))
+            SPECDEN_ERROR(output, ": output is the dataset folder");
 
     core::UNetDesc net;
     const std::string net_name = ap["net"].get();
@@ -176,13 +180,19 @@ int run(int argc, const char** argv, core::train::Collective* processes)
         SPECDEN_ERROR("batch, crop and steps must be positive (crop at least ", initial.net().alignment_px(), ")");
 
     DatasetOptions dopt;
-    dopt.dir = data;
+    dopt.dirs = data;
     dopt.val_scenes = ap["val_scenes"].get();
     dopt.grey_scenes = ap["grey_scenes"].get();
     dopt.features = initial.features();
     dopt.demodulate = initial.demodulates();
     dopt.seed = seed;
-    std::printf("specden-train: reading %s\n", data.c_str());
+    std::string data_names;  // folder names, for the log and the model's provenance
+    for (const std::string& d : data) {
+        fs::path n = fs::path(d).lexically_normal();
+        if (n.filename().empty()) n = n.parent_path();  // "train/" names train
+        data_names += (data_names.empty() ? "" : "+") + n.filename().string();
+    }
+    std::printf("specden-train: reading %s\n", OIIO::Strutil::join(data, ", ").c_str());
     std::fflush(stdout);
     Dataset dataset(dopt);
     if (to.crop > dataset.min_size())
@@ -268,7 +278,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
                   "specden-train: dataset %s (%zu scenes, %zu with achromatic targets, validation %s); loss %s; %s; %lld steps, batch %d, "
                   "crop %d, lr %.3g, warm-up %lld, seed %u; this run %.0f s on %d process(es) at %.1f samples/s; final training "
                   "loss %.5f; validation PSNR %.3f dB, SSIM %.4f over %d images",
-                  fs::path(data).filename().string().c_str(), dataset.scene_count(), dataset.grey_scene_count(),
+                  data_names.c_str(), dataset.scene_count(), dataset.grey_scene_count(),
                   dopt.val_scenes.empty() ? "none" : dopt.val_scenes.c_str(), core::train::name_of(to.loss.kind),
                   core::name_of(trainer.dtype()),
                   (long long)steps, to.batch, to.crop, to.adam.learning_rate, (long long)to.adam.warmup_steps, seed,

@@ -28,17 +28,18 @@ void make_achromatic(std::vector<float>& rgb)
 
 Dataset::Dataset(const DatasetOptions& options) : m_options(options)
 {
-    const std::vector<EvalCase> all = find_eval_cases(options.dir, "");
+    const std::vector<EvalCase> all = find_eval_cases(options.dirs, "");
     std::vector<EvalCase> train;
     if (!options.val_scenes.empty())
-        m_val = find_eval_cases(options.dir, options.val_scenes);
+        m_val = find_eval_cases(options.dirs, options.val_scenes);
     for (const EvalCase& c : all) {
         const bool is_val = std::any_of(m_val.begin(), m_val.end(),
                                         [&](const EvalCase& v) { return v.scene == c.scene; });
         if (!is_val) train.push_back(c);
     }
     if (train.empty())
-        SPECDEN_ERROR(options.dir, ": no training scenes left after holding out ", options.val_scenes);
+        SPECDEN_ERROR(OIIO::Strutil::join(options.dirs, ", "), ": no training scenes left after holding out ",
+                      options.val_scenes);
 
     std::map<std::string, const std::vector<float>*> refs;
     std::map<std::string, float> exposures;

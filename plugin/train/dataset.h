@@ -12,7 +12,8 @@
 namespace specden {
 
 struct DatasetOptions {
-    std::string dir;
+    /// Dataset folders (see find_eval_cases): the shared dataset, renders of one's own.
+    std::vector<std::string> dirs;
     /// Scene ids and ranges held out for validation ("1012-1015"); never trained on.
     std::string val_scenes;
     /// Scene ids whose exact answer is achromatic (the dataset's grey scenes, whose
