@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Render generated scenes into specden's dataset layout, the same as ../shared/dataset's:
+#   render_scenes.sh PBRT DIR "NOISY_SPP_LIST" REF_SPP
+# For every DIR/scene_<id>/scene.pbrt it writes sppNNNN.exr (noisy, seed 1) and ref.exr
+# (REF_SPP samples, seed 7777: independent noise) beside it, keeping only the channels specden
+# reads, in half float with ZIP compression. A render that exists is skipped, so an interrupted
+# run resumes; each render is written to a temporary name and renamed when complete.
+# Needs pbrt-v4 built by build_pbrt.sh (first-hit albedo) and oiiotool.
+set -euo pipefail
+pbrt=$1 dir=$2 spps=$3 refspp=$4
+keep="R,G,B,Albedo.R,Albedo.G,Albedo.B,Ns.X,Ns.Y,Ns.Z,P.Z,Variance.R,Variance.G,Variance.B"
+threads=${SPECDEN_RENDER_THREADS:-$(nproc)}
+
+render() {  # scene.pbrt out.exr spp seed
+  [ -s "$2" ] && return 0
+  local full="$2.full.tmp.exr" part="$2.part.tmp.exr"
+  "$pbrt" --quiet --nthreads "$threads" --spp "$3" --seed "$4" --outfile "$full" "$1"
+  oiiotool --nosoftwareattrib "$full" --ch "$keep" --eraseattrib Exif:ImageHistory -d half \
+    --compression zip -o "$part"
+  mv "$part" "$2"
+  rm -f "$full"
+}
+
+shopt -s nullglob
+scenes=("$dir"/scene_*/scene.pbrt)
+[ ${#scenes[@]} -gt 0 ] || { echo "render_scenes.sh: no $dir/scene_*/scene.pbrt" >&2; exit 1; }
+for f in "${scenes[@]}"; do
+  d=$(dirname "$f")
+  start=$SECONDS
+  for s in $spps; do render "$f" "$d/spp$(printf %04d "$s").exr" "$s" 1; done
+  render "$f" "$d/ref.exr" "$refspp" 7777
+  echo "$(basename "$d") done in $((SECONDS - start)) s"
+done
