@@ -171,12 +171,15 @@ TEST_CASE("losses: gradients match finite differences in double, MS-SSIM include
         std::vector<float> a = test::random_values(n, 21, 0.f, 1.f), b = test::random_values(n, 22, 0.f, 1.f);
         for (size_t i = 0; i < n; ++i) { x[i] = a[i]; y[i] = 0.5 * b[i] + 0.5 * a[i]; }
     }
-    for (LossKind kind : {LossKind::Mix, LossKind::L1, LossKind::L2, LossKind::LumaChroma, LossKind::MixLumaChroma}) {
+    for (LossKind kind : {LossKind::Mix, LossKind::L1, LossKind::L2, LossKind::LumaChroma, LossKind::MixLumaChroma})
+    for (double detail : {0.0, 0.7}) {
         const std::string loss_name = core::train::name_of(kind);
         CAPTURE(loss_name);
+        CAPTURE(detail);
         core::train::LossOptions o;
         o.kind = kind;
         o.luma_weight = 2.0;
+        o.detail_weight = detail;
         const double loss = core::train::loss_and_gradient(o, x.data(), y.data(), batch, h, w, grad.data());
         CHECK(loss > 0);
         // In double, eps 1e-6: truncation ~1e-12; L1 kinks only where x == y exactly.
@@ -195,6 +198,50 @@ TEST_CASE("losses: gradients match finite differences in double, MS-SSIM include
     }
     // MS-SSIM of an image with itself is 1, so the loss is 0.
     CHECK(core::train::ms_ssim_loss<double>(x.data(), x.data(), 3, h, w, nullptr) == doctest::Approx(0.0).epsilon(1e-12));
+}
+
+TEST_CASE("losses: the detail term charges softened texture, not a smooth error of the same size")
+{
+    // A fine grid on all three channels, and two outputs with the same L1 error: the grid
+    // blurred, and the grid with a smooth (wide Gaussian bump) error of the blur's size.
+    const int h = 32, w = 32;
+    const size_t plane = size_t(h) * w;
+    std::vector<double> target(3 * plane), blurred(3 * plane), smooth(3 * plane);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c)
+                target[c * plane + y * w + x] = (x % 4 == 0 || y % 4 == 0) ? 0.8 : 0.3;
+    for (int c = 0; c < 3; ++c)
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                double s = 0, n = 0;
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dx = -1; dx <= 1; ++dx)
+                        if (y + dy >= 0 && y + dy < h && x + dx >= 0 && x + dx < w)
+                            s += target[c * plane + (y + dy) * w + x + dx], n += 1;
+                blurred[c * plane + y * w + x] = s / n;
+            }
+    double l1 = 0, bump = 0;
+    for (size_t i = 0; i < 3 * plane; ++i) l1 += std::fabs(blurred[i] - target[i]);
+    auto bump_at = [&](int x, int y) { return std::exp(-((x - 16.0) * (x - 16.0) + (y - 16.0) * (y - 16.0)) / 200.0); };
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) bump += 3 * bump_at(x, y);
+    for (int c = 0; c < 3; ++c)
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                smooth[c * plane + y * w + x] = target[c * plane + y * w + x] + l1 / bump * bump_at(x, y);
+    core::train::LossOptions plain, with_detail;
+    plain.kind = with_detail.kind = core::train::LossKind::L1;
+    with_detail.detail_weight = 1.0;
+    auto loss = [&](const core::train::LossOptions& o, const std::vector<double>& x) {
+        return core::train::loss_and_gradient<double>(o, x.data(), target.data(), 1, h, w, nullptr);
+    };
+    // Plain L1 cannot tell them apart; the detail term charges the blur several times more.
+    CHECK(loss(plain, blurred) == doctest::Approx(loss(plain, smooth)).epsilon(1e-9));
+    const double blur_detail = loss(with_detail, blurred) - loss(plain, blurred);
+    const double smooth_detail = loss(with_detail, smooth) - loss(plain, smooth);
+    CHECK(blur_detail > 4 * smooth_detail);
+    CHECK(loss(with_detail, target) == doctest::Approx(0.0));
 }
 
 TEST_CASE("losses: the vectorised float MS-SSIM equals the double reference")

@@ -316,15 +316,48 @@ double luma_chroma_l1(const LossOptions& o, const T* x, const T* y, int batch, i
     return scale * (o.luma_weight * luma + o.chroma_weight * chroma) / double(batch * plane);
 }
 
-}  // namespace
-
+/// detail_weight * mean |HP(Y(x)) - HP(Y(y))| with HP = I - G (sigma 2, zero padding);
+/// adds its gradient. HP is linear, so it acts on the difference; G is its own adjoint,
+/// so the gradient is HP applied to the signs.
 template <class T>
-double loss_and_gradient(const LossOptions& o, const T* x, const T* y, int batch, int height, int width,
-                         T* grad)
+double detail_l1(const LossOptions& o, const T* x, const T* y, int batch, int height, int width, T* grad)
+{
+    const size_t plane = size_t(height) * width;
+    const auto& m = o.yuv_from_rgb;
+    static const std::vector<T> g = gaussian<T>(2.0);
+    static thread_local std::vector<T> diff, blurred, tmp, sign;
+    diff.resize(plane);
+    sign.resize(plane);
+    const double k = o.detail_weight / double(batch * plane);
+    double sum = 0;
+    for (int b = 0; b < batch; ++b) {
+        const T *x0 = x + size_t(b) * 3 * plane, *y0 = y + size_t(b) * 3 * plane;
+        for (size_t i = 0; i < plane; ++i)
+            diff[i] = T(m[0] * (double(x0[i]) - y0[i]) + m[1] * (double(x0[plane + i]) - y0[plane + i]) +
+                        m[2] * (double(x0[2 * plane + i]) - y0[2 * plane + i]));
+        blur(g, diff, blurred, tmp, height, width);
+        for (size_t i = 0; i < plane; ++i) {
+            const double hp = double(diff[i]) - blurred[i];
+            sum += std::fabs(hp);
+            sign[i] = T((hp > 0) - (hp < 0));
+        }
+        if (!grad) continue;
+        blur(g, sign, blurred, tmp, height, width);
+        T* g0 = grad + size_t(b) * 3 * plane;
+        for (size_t i = 0; i < plane; ++i) {
+            const double d = k * (double(sign[i]) - blurred[i]);
+            for (int c = 0; c < 3; ++c) g0[c * plane + i] += T(d * m[c]);
+        }
+    }
+    return k * sum;
+}
+
+/// The kind's own loss; adds its gradient to `grad` (already zeroed).
+template <class T>
+double loss_without_detail(const LossOptions& o, const T* x, const T* y, int batch, int height, int width,
+                           T* grad)
 {
     const size_t count = size_t(batch) * 3 * height * width;
-    if (grad)
-        std::fill(grad, grad + count, T(0));
     switch (o.kind) {
     case LossKind::L1:
     case LossKind::L2:
@@ -389,6 +422,21 @@ double loss_and_gradient(const LossOptions& o, const T* x, const T* y, int batch
     }
     }
     return 0;
+}
+
+}  // namespace
+
+template <class T>
+double loss_and_gradient(const LossOptions& o, const T* x, const T* y, int batch, int height, int width,
+                         T* grad)
+{
+    const size_t count = size_t(batch) * 3 * height * width;
+    if (grad)
+        std::fill(grad, grad + count, T(0));
+    double loss = loss_without_detail(o, x, y, batch, height, width, grad);
+    if (o.detail_weight > 0)
+        loss += detail_l1(o, x, y, batch, height, width, grad);
+    return loss;
 }
 
 template double ms_ssim_loss<float>(const float*, const float*, int, int, int, float*, double);

@@ -25,6 +25,11 @@ struct LossOptions {
     LossKind kind = LossKind::Mix;
     double alpha = 0.84;
     double luma_weight = 1.0, chroma_weight = 1.0;
+    /// Weight of a detail term added to any kind: L1 on the high-pass of luminance
+    /// (Y minus its Gaussian blur, sigma = 2 px, as eval's detail columns measure it).
+    /// L1 and MS-SSIM let a network trade fine texture for less noise; this term
+    /// charges for every edge that is softened or invented. 0: off.
+    double detail_weight = 0.0;
     /// Row-major YUV-from-RGB matrix for LumaChroma; BT.709 until the caller sets it.
     std::array<double, 9> yuv_from_rgb = {0.2126,   0.7152,    0.0722,    -0.114572, -0.385428,
                                           0.5,      0.5,       -0.454153, -0.045847};

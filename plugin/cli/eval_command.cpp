@@ -28,7 +28,7 @@ int run_eval(const std::vector<std::string>& args)
     std::vector<std::string> datasets;
     ap.arg("--dataset DIR")
         .help("Evaluate every scene folder below DIR (ref.exr + sppNNNN.exr); repeat for several")
-        .action([&](OIIO::cspan<const char*> a) { datasets.emplace_back(a[0]); });
+        .action([&](OIIO::cspan<const char*> a) { datasets.emplace_back(a[1]); });
     ap.arg("--scenes LIST").help("Scene ids and ranges to take, e.g. 1012-1015").defaultval("");
     ap.arg("--format FMT").help("md, csv or json").defaultval("md");
     ap.arg("-o FILE").dest("output").help("Write the table to FILE instead of stdout").defaultval("");

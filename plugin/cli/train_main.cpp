@@ -96,7 +96,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     std::vector<std::string> data;
     ap.arg("--data DIR")
         .help("Dataset folder: scene folders with ref.exr and sppNNNN.exr (repeat for several, e.g. your own renders)")
-        .action([&](OIIO::cspan<const char*> a) { data.emplace_back(a[0]); });
+        .action([&](OIIO::cspan<const char*> a) { data.emplace_back(a[1]); });  // a[0]: the option
     ap.arg("--val-scenes LIST").dest("val_scenes").help("Scene ids held out for validation, e.g. 1012-1015").defaultval("");
     ap.arg("--grey-scenes LIST").dest("grey_scenes").help("Scene ids whose target is made achromatic (R = G = B = Y of the reference): the dataset's grey scenes; \"\" for none").defaultval("2000-2999");
     ap.arg("--net NAME").help("srd, balanced, fast, or a JSON file with a network description").defaultval("srd");
@@ -105,6 +105,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("--loss NAME").help("mix (0.84 MS-SSIM + 0.16 L1), l1, l2, luma-chroma or mix-luma-chroma (mix on Y, U, V)").defaultval("mix");
     ap.arg("--luma-weight W").dest("luma_weight").help("luma-chroma, mix-luma-chroma: weight of Y").defaultval(1.0f);
     ap.arg("--chroma-weight W").dest("chroma_weight").help("luma-chroma, mix-luma-chroma: weight of U, V").defaultval(1.0f);
+    ap.arg("--detail-weight W").dest("detail_weight").help("Adds W times an L1 on the high-pass of luminance (Y minus its sigma-2 blur): charges softened texture (default 0: off)").defaultval(0.0f);
     ap.arg("--steps N").help("Optimiser steps").defaultval(1000);
     ap.arg("--batch N").help("Crops per step").defaultval(8);
     ap.arg("--crop PX").help("Crop size (multiple of the network's alignment)").defaultval(128);
@@ -170,7 +171,17 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     to.precision = core::parse_precision(ap["precision"].get());
     to.loss.luma_weight = ap["luma_weight"].get<float>();
     to.loss.chroma_weight = ap["chroma_weight"].get<float>();
+    to.loss.detail_weight = ap["detail_weight"].get<float>();
+    if (!(to.loss.detail_weight >= 0))
+        SPECDEN_ERROR("--detail-weight ", to.loss.detail_weight, ": must be 0 or more");
+    // The loss as the log and the model's provenance name it: kind, weights and terms.
+    std::string loss_text = core::train::name_of(to.loss.kind);
     if (to.loss.kind == core::train::LossKind::LumaChroma || to.loss.kind == core::train::LossKind::MixLumaChroma)
+        loss_text += OIIO::Strutil::fmt::format(" (Y {:g}, U V {:g})", to.loss.luma_weight, to.loss.chroma_weight);
+    if (to.loss.detail_weight > 0)
+        loss_text += OIIO::Strutil::fmt::format(" + {:g} detail L1", to.loss.detail_weight);
+    if (to.loss.kind == core::train::LossKind::LumaChroma || to.loss.kind == core::train::LossKind::MixLumaChroma ||
+        to.loss.detail_weight > 0)
         to.loss.yuv_from_rgb = yuv_matrix(ap["ocio"].get(), "lin_rec709", "yuv_bt709");
     const int64_t steps = ap["steps"].get<int>();
     to.adam.learning_rate = ap["lr"].get<float>();
@@ -201,7 +212,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
                 dataset.scene_count(), dataset.grey_scene_count(), dataset.image_count(), dataset.validation_cases().size(),
                 initial.net().name.c_str(),
                 (initial.features().to_string() + (initial.demodulates() ? " (colour demodulated by albedo)" : "")).c_str(),
-                core::train::name_of(to.loss.kind));
+                loss_text.c_str());
 
     core::train::Trainer trainer(initial, to, dataset, processes);
     std::printf("specden-train: %s compute, fp32 master weights", core::name_of(trainer.dtype()));
@@ -279,7 +290,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
                   "crop %d, lr %.3g, warm-up %lld, seed %u; this run %.0f s on %d process(es) at %.1f samples/s; final training "
                   "loss %.5f; validation PSNR %.3f dB, SSIM %.4f over %d images",
                   data_names.c_str(), dataset.scene_count(), dataset.grey_scene_count(),
-                  dopt.val_scenes.empty() ? "none" : dopt.val_scenes.c_str(), core::train::name_of(to.loss.kind),
+                  dopt.val_scenes.empty() ? "none" : dopt.val_scenes.c_str(), loss_text.c_str(),
                   core::name_of(trainer.dtype()),
                   (long long)steps, to.batch, to.crop, to.adam.learning_rate, (long long)to.adam.warmup_steps, seed,
                   wall, ranks, double(steps - first) * to.batch / wall, last_loss, v.psnr, v.ssim, v.images);
@@ -300,7 +311,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     core::Model trained = trainer.model({{"trained", "true"},
                                          {"provenance", history},
                                          {"train_steps", std::to_string(total_steps)},
-                                         {"train_loss", core::train::name_of(to.loss.kind)},
+                                         {"train_loss", loss_text},
                                          {"val_psnr", std::to_string(v.psnr)},
                                          {"val_ssim", std::to_string(v.ssim)}});
     trained.weights().save(output);
