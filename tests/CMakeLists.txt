@@ -44,6 +44,8 @@ if(Python3_FOUND)
            COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/read_safetensors.py
                    ${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors ${SPECDEN_SOURCE_MODELS_DIR}/mc.safetensors
                    ${SPECDEN_SOURCE_MODELS_DIR}/fast.safetensors ${SPECDEN_SOURCE_MODELS_DIR}/aio.safetensors)
+  add_test(NAME "scenes: the textured scene generator is deterministic, writes its textures, refuses reserved seeds"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scene_generator_test.sh ${PROJECT_SOURCE_DIR} ${Python3_EXECUTABLE})
 endif()
 add_test(NAME "ocio: shipped config passes ociocheck"
          COMMAND ociocheck --iconfig ${PROJECT_SOURCE_DIR}/ocio/config/specden.ocio)
