@@ -35,7 +35,11 @@ target_compile_definitions(specden_tests PRIVATE
   # What the shipped models must at least achieve on the fixture: about half of
   # what they measured when shipped (+8.9 dB merged PSNR, 5.8x lower SRd chroma MSE).
   SPECDEN_MIN_PSNR_GAIN_DB=8.5
-  SPECDEN_MIN_CHROMA_FACTOR=5.5)
+  SPECDEN_MIN_CHROMA_FACTOR=5.5
+  # The default network on the grid fixture (texture64_*): see model_regression_test.
+  SPECDEN_MIN_TEXTURE_PSNR_GAIN_DB=4.5
+  SPECDEN_MIN_TEXTURE_DETAIL_CORR=0.8
+  SPECDEN_MIN_TEXTURE_DETAIL_ENERGY=0.18)
 doctest_discover_tests(specden_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 find_package(Python3 COMPONENTS Interpreter)

@@ -188,7 +188,7 @@ TEST_CASE("denoise: missing channels, mismatched AOVs and bad models are errors 
     CHECK(dst2.geterror().find("does not cover") != std::string::npos);
 
     Options bad = test_options();
-    bad.model = "missing.safetensors";
+    bad.single_model = "missing.safetensors";  // the default mode's network
     OIIO::ImageBuf dst3;
     CHECK_FALSE(denoise(dst3, src, {}, bad));
     CHECK(dst3.geterror().find("missing.safetensors") != std::string::npos);

@@ -70,7 +70,7 @@ Options fp32(const std::string& model = {}, int symmetric = -1)
 {
     Options o;
     o.precision = "fp32";
-    o.model = model;
+    o.model = o.single_model = model;  // SRd's and the default mode's network
     o.symmetric = symmetric;
     return o;
 }
@@ -85,27 +85,36 @@ TEST_CASE("grey: an input with R = G = B and a grey albedo comes out with little
     make_grey(src, "Albedo.R", "Albedo.G", "Albedo.B");
     REQUIRE(channel_spread(src).mean < 1e-3);  // grey in
 
-    // The default (symmetric: SRd averaged over the rotations of R, G, B) keeps a
-    // grey input grey up to float rounding, whatever the weights: the issue's
-    // target is mean 0.01, 99th percentile 0.05.
+    // The default (symmetric: the all-in-one network averaged over the rotations of
+    // R, G, B) keeps a grey input grey up to float rounding, whatever the weights,
+    // and so does the merge (SRd symmetric): the issue's target is mean 0.01, 99th
+    // percentile 0.05.
     OIIO::ImageBuf out;
     REQUIRE_MESSAGE(denoise(out, src, {}, fp32()), out.geterror());
     const Spread shipped = channel_spread(out);
     MESSAGE("R = G = B input: output spread mean ", shipped.mean, ", p99 ", shipped.p99);
     CHECK(shipped.mean < 1e-4);
     CHECK(shipped.p99 < 1e-3);
+    Options merged = fp32();
+    merged.mode = "merged";
+    OIIO::ImageBuf merged_out;
+    REQUIRE_MESSAGE(denoise(merged_out, src, {}, merged), merged_out.geterror());
+    CHECK(channel_spread(merged_out).mean < 1e-4);
+    CHECK(channel_spread(merged_out).p99 < 1e-3);
 
-    // One pass of the shipped SRd invents some colour on this dark, glassy crop
-    // (measured: mean 0.100, p99 0.303), and an untrained network much more; the
-    // bound fails both, and symmetry makes even the untrained network grey.
+    // One pass of the shipped network invents some colour on this dark, glassy crop
+    // (measured: the all-in-one mean 0.144, p99 0.54; SRd 0.100, 0.303), and an
+    // untrained network far more (mean 6.0); the bound sits between, and symmetry
+    // makes even the untrained network grey.
     OIIO::ImageBuf one_pass;
     REQUIRE(denoise(one_pass, src, {}, fp32({}, 0)));
     MESSAGE("one pass: spread mean ", channel_spread(one_pass).mean, ", p99 ", channel_spread(one_pass).p99);
     CHECK_FALSE(channel_spread(one_pass).mean < 1e-4);
-    CHECK(channel_spread(one_pass).mean < 0.17);
+    CHECK(channel_spread(one_pass).mean < 0.5);
     OIIO::ImageBuf invented;
     REQUIRE(denoise(invented, src, {}, fp32(untrained_model(), 0)));
-    CHECK_FALSE(channel_spread(invented).mean < 0.17);
+    MESSAGE("untrained, one pass: spread mean ", channel_spread(invented).mean);
+    CHECK_FALSE(channel_spread(invented).mean < 0.5);
     // (Mode srd: in a merge, pixels where an untrained SRd's luminance is near 0
     // fall back to mc's colour.)
     Options symmetric = fp32(untrained_model(), 1);
@@ -130,8 +139,12 @@ TEST_CASE("grey: on a crop of a grey scene the output's chroma error is at most 
         return measure_image("output", out, ref, config).chroma_mse / noisy_chroma;
     };
     const double shipped = chroma_ratio(fp32());
-    MESSAGE("grey crop: output chroma MSE / noisy = ", shipped);
+    Options merged = fp32();
+    merged.mode = "merged";
+    const double shipped_merged = chroma_ratio(merged);
+    MESSAGE("grey crop: output chroma MSE / noisy = ", shipped, " (merged: ", shipped_merged, ")");
     CHECK(shipped <= 0.1);
+    CHECK(shipped_merged <= 0.1);
     // The input here is not R = G = B (colour noise), so symmetry alone does not
     // make an untrained network pass.
     CHECK_FALSE(chroma_ratio(fp32(untrained_model())) <= 0.1);

@@ -12,17 +12,20 @@ TEST_CASE("models: the shipped models beat the noisy input by the stated margins
 {
     Options opt;
     opt.precision = "fp32";  // figures independent of the CPU's bf16 support
-    auto pipeline = load_pipeline(opt, {true, true, false});
+    auto pipeline = load_pipeline(opt, {true, true, true});
     REQUIRE(pipeline->srd()->model().trained());
     REQUIRE(pipeline->mc()->model().trained());
+    REQUIRE(pipeline->single()->model().trained());
     const std::string dir = SPECDEN_TEST_DATA;
     const std::vector<MetricRow> rows = evaluate(*pipeline, OIIO::ImageBuf(dir + "/glass64_spp0016.exr"),
                                                  OIIO::ImageBuf(dir + "/glass64_ref.exr"));
-    const MetricRow &noisy = rows[0], &srd = rows[1], &merged = rows[3];
+    const MetricRow &noisy = rows[0], &srd = rows[1], &merged = rows[3], &single = rows[4];
     REQUIRE(noisy.name == "noisy input");
     REQUIRE(merged.name == "merged");
-    MESSAGE("PSNR noisy " << noisy.psnr << ", SRd " << srd.psnr << ", merged " << merged.psnr
-                          << "; chroma MSE noisy " << noisy.chroma_mse << ", SRd " << srd.chroma_mse);
+    REQUIRE(single.name == "all-in-one");
+    MESSAGE("PSNR noisy " << noisy.psnr << ", SRd " << srd.psnr << ", merged " << merged.psnr << ", all-in-one "
+                          << single.psnr << "; chroma MSE noisy " << noisy.chroma_mse << ", SRd " << srd.chroma_mse
+                          << ", all-in-one " << single.chroma_mse);
     // Margins, measured: the shipped models gain 9.25 dB and 6.5x chroma here; the
     // retrained variants of this session's comparisons (srd stages 4 and 5, mc
     // retrained with either loss) gained 9.0-9.25 dB and 6.3-6.5x. The bounds sit
@@ -30,4 +33,33 @@ TEST_CASE("models: the shipped models beat the noisy input by the stated margins
     // model that lost a tenth of its gain does not.
     CHECK(merged.psnr - noisy.psnr >= SPECDEN_MIN_PSNR_GAIN_DB);
     CHECK(srd.chroma_mse * SPECDEN_MIN_CHROMA_FACTOR <= noisy.chroma_mse);
+    // The default network, by the same bounds.
+    CHECK(single.psnr - noisy.psnr >= SPECDEN_MIN_PSNR_GAIN_DB);
+    CHECK(single.chroma_mse * SPECDEN_MIN_CHROMA_FACTOR <= noisy.chroma_mse);
+}
+
+TEST_CASE("models: the default output keeps the texture the albedo shows, which colour alone loses")
+{
+    // A grid wall from our own textured validation scene 5001 (never trained on),
+    // 16 spp. The high-pass of display luminance (sigma 2 px) against the reference's:
+    // energy ratio and correlation, as eval's detail columns.
+    Options opt;
+    opt.precision = "fp32";
+    auto pipeline = load_pipeline(opt, {true, true, true});
+    REQUIRE(pipeline->single()->model().trained());
+    const std::string dir = SPECDEN_TEST_DATA;
+    const std::vector<MetricRow> rows = evaluate(*pipeline, OIIO::ImageBuf(dir + "/texture64_spp0016.exr"),
+                                                 OIIO::ImageBuf(dir + "/texture64_ref.exr"));
+    const MetricRow &noisy = rows[0], &mc = rows[2], &single = rows[4];
+    REQUIRE(mc.name == "MC");
+    REQUIRE(single.name == "all-in-one");
+    MESSAGE("grid: PSNR noisy " << noisy.psnr << ", all-in-one " << single.psnr << "; detail energy "
+                                << single.detail_energy << ", correlation " << single.detail_corr
+                                << " (MC, colour only: " << mc.detail_energy << ", " << mc.detail_corr << ")");
+    CHECK(single.psnr - noisy.psnr >= SPECDEN_MIN_TEXTURE_PSNR_GAIN_DB);
+    CHECK(single.detail_corr >= SPECDEN_MIN_TEXTURE_DETAIL_CORR);
+    CHECK(single.detail_energy >= SPECDEN_MIN_TEXTURE_DETAIL_ENERGY);
+    // The secondary denoiser sees colour only and erases the grid: the bounds fail it.
+    CHECK_FALSE(mc.detail_corr >= SPECDEN_MIN_TEXTURE_DETAIL_CORR);
+    CHECK_FALSE(mc.detail_energy >= SPECDEN_MIN_TEXTURE_DETAIL_ENERGY);
 }

@@ -149,7 +149,11 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     opt.max_memory_mb = s.max_memory_mb;
     opt.tile = s.tile;
     if (m.count("mode")) opt.mode = m.at("mode");
-    if (m.count("model")) opt.model = m.at("model");
+    if (m.count("model")) {
+        // :model= names the mode's own network, as the Python module's model= does: a
+        // chain written for SRd keeps working, its weights run alone in mode single.
+        (opt.mode == "single" ? opt.single_model : opt.mode == "fast" ? opt.fast_model : opt.model) = m.at("model");
+    }
     if (m.count("mcmodel")) opt.mc_model = m.at("mcmodel");
     if (m.count("singlemodel")) opt.single_model = m.at("singlemodel");
     if (m.count("fastmodel")) opt.fast_model = m.at("fastmodel");
@@ -234,8 +238,8 @@ const std::vector<Command>& commands()
         {"--luma", 1, "FILE", "Luminance source for the next --denoise:mode=external-luma", true, {},
          [](State& s, const auto& a, const auto&) { s.aux.luma = read_image(s, a[0]); }},
         {"--denoise", 0, "", "Denoise the top image (AOVs found in it unless given)", false,
-         {{"mode", "name", "merged", "merged (the paper's), srd, mc, keep-luma, external-luma (needs --luma), single (needs :singlemodel=) or fast (the preview network)"},
-          {"model", "path", "models/srd.safetensors", "SRd weights file"},
+         {{"mode", "name", "single", "single (the all-in-one network), merged (the paper's: SRd colour + secondary luminance), srd, mc, keep-luma, external-luma (needs --luma) or fast (the preview network)"},
+          {"model", "path", "the mode's shipped network", "weights of the mode's own network: the all-in-one (single), the preview (fast), else SRd"},
           {"mcmodel", "path", "models/mc.safetensors", "secondary denoiser weights file"},
           {"singlemodel", "path", "models/aio.safetensors", "all-in-one network weights file (mode single)"},
           {"fastmodel", "path", "models/fast.safetensors", "preview network weights file (mode fast)"},

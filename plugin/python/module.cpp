@@ -88,8 +88,8 @@ specden::Options options_from(const std::string& mode, const std::string& precis
     o.precision = precision;
     o.exposure = exposure;
     o.max_memory_mb = max_memory_mb;
-    // model= names the mode's own network: SRd's, or the preview network's.
-    if (model) (mode == "fast" ? o.fast_model : o.model) = *model;
+    // model= names the mode's own network: the all-in-one, the preview or SRd's.
+    if (model) (mode == "single" ? o.single_model : mode == "fast" ? o.fast_model : o.model) = *model;
     if (mc_model) o.mc_model = *mc_model;
     if (symmetric) o.symmetric = *symmetric ? 1 : 0;
     return o;
@@ -220,7 +220,7 @@ PYBIND11_MODULE(specden, m)
                  return std::make_unique<PyDenoiser>(
                      options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric));
              }),
-             py::kw_only(), py::arg("mode") = "merged", py::arg("precision") = "auto", py::arg("exposure") = 0.f,
+             py::kw_only(), py::arg("mode") = "single", py::arg("precision") = "auto", py::arg("exposure") = 0.f,
              py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(), py::arg("mc_model") = py::none(),
              py::arg("symmetric") = py::none())
         .def("run", &PyDenoiser::run, py::arg("color"), py::arg("albedo") = py::none(),
@@ -242,7 +242,7 @@ PYBIND11_MODULE(specden, m)
         },
         py::arg("color"), py::arg("albedo") = py::none(), py::arg("normal") = py::none(),
         py::arg("depth") = py::none(), py::kw_only(), py::arg("variance") = py::none(), py::arg("spp") = 0,
-        py::arg("mode") = "merged", py::arg("precision") = "auto",
+        py::arg("mode") = "single", py::arg("precision") = "auto",
         py::arg("exposure") = 0.f, py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(),
         py::arg("mc_model") = py::none(), py::arg("symmetric") = py::none(), py::arg("progress") = py::none(),
         "Denoises colour (H x W x 3 or x 4; float16, float32 or float64; any strides) with optional albedo,\n"

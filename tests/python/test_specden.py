@@ -180,9 +180,14 @@ def test_progress_reports_every_tile_and_false_cancels(inputs):
     def record(network, done, total):
         calls.append((network, done, total))
         return True
+    # One tile for 64 x 64, run once per rotation of R, G, B (symmetric): the default
+    # all-in-one network alone, and in the merge SRd, then mc once.
     d = specden.Denoiser(precision="fp32", max_memory_mb=1024)
     d.run(**inputs, progress=record)
-    # One tile each for 64 x 64; SRd runs it once per rotation of R, G, B (symmetric).
+    assert calls == [("single", 1, 3), ("single", 2, 3), ("single", 3, 3)]
+    calls.clear()
+    merged = specden.Denoiser(mode="merged", precision="fp32", max_memory_mb=1024)
+    merged.run(**inputs, progress=record)
     assert calls == [("srd", 1, 3), ("srd", 2, 3), ("srd", 3, 3), ("mc", 1, 1)]
 
     seen = []
@@ -190,7 +195,7 @@ def test_progress_reports_every_tile_and_false_cancels(inputs):
         seen.append(network)
         return False
     with pytest.raises(specden.Cancelled, match="cancelled"):
-        d.run(**inputs, progress=stop)
+        merged.run(**inputs, progress=stop)
     assert seen == ["srd"]  # stopped at the first tile: mc never ran
     assert issubclass(specden.Cancelled, specden.Error)
 

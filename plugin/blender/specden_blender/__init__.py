@@ -44,10 +44,11 @@ def _prefs(context):
 
 def _denoiser_options(context):
     p = _prefs(context)
-    opts = {"mode": p.mode if p else "merged", "precision": p.precision if p else "auto"}
+    opts = {"mode": p.mode if p else "single", "precision": p.precision if p else "auto"}
     if p and p.models_folder:
         folder = bpy.path.abspath(p.models_folder)
-        opts["model"] = os.path.join(folder, "fast.safetensors" if opts["mode"] == "fast" else "srd.safetensors")
+        own = {"single": "aio", "fast": "fast"}.get(opts["mode"], "srd")  # the mode's own network
+        opts["model"] = os.path.join(folder, own + ".safetensors")
         opts["mc_model"] = os.path.join(folder, "mc.safetensors")
     return opts
 
@@ -57,7 +58,7 @@ class SpecdenPreferences(bpy.types.AddonPreferences):
 
     models_folder: bpy.props.StringProperty(
         name="Models folder", subtype="DIR_PATH",
-        description="Folder with srd.safetensors, mc.safetensors and fast.safetensors (empty: the installed models)")
+        description="Folder with aio.safetensors, srd.safetensors, mc.safetensors and fast.safetensors (empty: the installed models)")
     module_folder: bpy.props.StringProperty(
         name="Module folder", subtype="DIR_PATH",
         description="Folder of the specden Python module, e.g. a build's python/ (empty: installed)")
@@ -66,8 +67,9 @@ class SpecdenPreferences(bpy.types.AddonPreferences):
         items=[("auto", "Auto", "bf16 where the CPU has it, else fp32"),
                ("fp32", "fp32", "Always 32-bit floats"), ("bf16", "bf16", "bfloat16 (needs AVX512-BF16 or AMX)")])
     mode: bpy.props.EnumProperty(
-        name="Mode", default="merged",
-        items=[("merged", "Merged", "SRd's colour with the secondary denoiser's luminance (needs the passes)"),
+        name="Mode", default="single",
+        items=[("single", "All-in-one", "One network for colour and luminance: the best, keeps texture (needs the passes)"),
+               ("merged", "Merged", "SRd's colour with the secondary denoiser's luminance (needs the passes)"),
                ("srd", "SRd", "The colour network alone (needs the passes)"),
                ("mc", "Colour only", "The secondary denoiser alone: needs no passes"),
                ("fast", "Fast preview", "The preview network: a quarter of SRd's cost (needs the passes)")])

@@ -48,13 +48,14 @@ struct Aux {
 using Progress = std::function<bool(const char* network, int done, int total)>;
 
 struct Options {
-    /// "merged" (default: SRd colour + secondary denoiser luminance, the paper's
-    /// pipeline), "single" (the all-in-one network alone, from single_model; it beats
-    /// the merge at 16 spp, not yet at 64, see the README), "srd", "mc" (secondary alone),
-    /// "keep-luma" (SRd colour + the input's own luminance), "external-luma" (SRd
-    /// colour + luminance of Aux::luma) or "fast" (the preview network alone, from
-    /// fast_model: a quarter of srd's FLOPs, for interactive use).
-    std::string mode = "merged";
+    /// "single" (default: the all-in-one network alone, from single_model, with no
+    /// second denoiser and no merge; it beats the merge on the validation scenes and
+    /// keeps the texture the albedo shows, see the README), "merged" (SRd colour +
+    /// secondary denoiser luminance, the paper's pipeline), "srd", "mc" (secondary
+    /// alone, colour only), "keep-luma" (SRd colour + the input's own luminance),
+    /// "external-luma" (SRd colour + luminance of Aux::luma) or "fast" (the preview
+    /// network alone, from fast_model: a quarter of srd's FLOPs, for interactive use).
+    std::string mode = "single";
     /// SRd weights file; empty = the shipped models/srd.safetensors.
     std::string model;
     /// SRd weights for renders that carry a variance AOV, picked per frame when the
