@@ -36,10 +36,12 @@ target_compile_definitions(specden_tests PRIVATE
   # what they measured when shipped (+8.9 dB merged PSNR, 5.8x lower SRd chroma MSE).
   SPECDEN_MIN_PSNR_GAIN_DB=8.5
   SPECDEN_MIN_CHROMA_FACTOR=5.5
-  # The default network on the grid fixture (texture64_*): see model_regression_test.
-  SPECDEN_MIN_TEXTURE_PSNR_GAIN_DB=4.5
+  # The default network on the grid fixture (texture64_*), measured: the shipped
+  # all-in-one +5.8 dB, detail energy 0.30, correlation 0.89 (its previous stage +5.3,
+  # 0.25, 0.87); MC, colour only, erases the grid (0.08, 0.51) and fails both detail bounds.
+  SPECDEN_MIN_TEXTURE_PSNR_GAIN_DB=5.0
   SPECDEN_MIN_TEXTURE_DETAIL_CORR=0.8
-  SPECDEN_MIN_TEXTURE_DETAIL_ENERGY=0.18)
+  SPECDEN_MIN_TEXTURE_DETAIL_ENERGY=0.2)
 doctest_discover_tests(specden_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 find_package(Python3 COMPONENTS Interpreter)

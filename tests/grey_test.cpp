@@ -103,7 +103,7 @@ TEST_CASE("grey: an input with R = G = B and a grey albedo comes out with little
     CHECK(channel_spread(merged_out).p99 < 1e-3);
 
     // One pass of the shipped network invents some colour on this dark, glassy crop
-    // (measured: the all-in-one mean 0.144, p99 0.54; SRd 0.100, 0.303), and an
+    // (measured: the all-in-one mean 0.146, p99 0.50; SRd 0.100, 0.303), and an
     // untrained network far more (mean 6.0); the bound sits between, and symmetry
     // makes even the untrained network grey.
     OIIO::ImageBuf one_pass;
