@@ -109,34 +109,87 @@ double relative_mse(const ImageView& x, const ImageView& reference, float exposu
     return sum / (double(x.width) * x.height * 3);
 }
 
-namespace {
-
-/// Channel `c` of a packed image minus its separable Gaussian blur.
-std::vector<double> high_pass(const std::vector<float>& img, int w, int h, int channels, int c, double sigma)
+std::vector<float> gaussian_blur(const std::vector<float>& img, int w, int h, int channels, double sigma)
 {
+    SPECDEN_CHECK(img.size() == size_t(w) * h * channels && sigma > 0);
     const int radius = int(std::ceil(3 * sigma));
     std::vector<double> k(size_t(2 * radius + 1));
     double sum = 0;
     for (int i = -radius; i <= radius; ++i) sum += k[size_t(i + radius)] = std::exp(-0.5 * i * i / (sigma * sigma));
     for (double& v : k) v /= sum;
-    const size_t n = size_t(w) * h;
-    std::vector<double> y(n), tmp(n), blur(n);
-    for (size_t p = 0; p < n; ++p) y[p] = img[p * size_t(channels) + size_t(c)];
     auto clamp = [](int v, int hi) { return v < 0 ? 0 : v >= hi ? hi - 1 : v; };
+    const size_t C = size_t(channels);
+    std::vector<float> tmp(img.size()), out(img.size());
     for (int r = 0; r < h; ++r)
-        for (int x = 0; x < w; ++x) {
-            double s = 0;
-            for (int i = -radius; i <= radius; ++i) s += k[size_t(i + radius)] * y[size_t(r) * w + clamp(x + i, w)];
-            tmp[size_t(r) * w + x] = s;
-        }
+        for (int x = 0; x < w; ++x)
+            for (size_t c = 0; c < C; ++c) {
+                double s = 0;
+                for (int i = -radius; i <= radius; ++i)
+                    s += k[size_t(i + radius)] * img[(size_t(r) * w + clamp(x + i, w)) * C + c];
+                tmp[(size_t(r) * w + x) * C + c] = float(s);
+            }
     for (int r = 0; r < h; ++r)
-        for (int x = 0; x < w; ++x) {
-            double s = 0;
-            for (int i = -radius; i <= radius; ++i) s += k[size_t(i + radius)] * tmp[size_t(clamp(r + i, h)) * w + x];
-            blur[size_t(r) * w + x] = s;
-        }
-    for (size_t p = 0; p < n; ++p) y[p] -= blur[p];
-    return y;
+        for (int x = 0; x < w; ++x)
+            for (size_t c = 0; c < C; ++c) {
+                double s = 0;
+                for (int i = -radius; i <= radius; ++i)
+                    s += k[size_t(i + radius)] * tmp[(size_t(clamp(r + i, h)) * w + x) * C + c];
+                out[(size_t(r) * w + x) * C + c] = float(s);
+            }
+    return out;
+}
+
+double colour_shift(const std::vector<float>& yuv, const std::vector<float>& yuv_ref, int w, int h, double sigma)
+{
+    const std::vector<float> a = gaussian_blur(yuv, w, h, 3, sigma), b = gaussian_blur(yuv_ref, w, h, 3, sigma);
+    return 0.5 * (channel_mse(a, b, 3, 1) + channel_mse(a, b, 3, 2));
+}
+
+namespace {
+
+/// Channel `c` of a packed image minus its Gaussian blur.
+std::vector<double> high_pass(const std::vector<float>& img, int w, int h, int channels, int c, double sigma)
+{
+    const size_t n = size_t(w) * h;
+    std::vector<float> y(n);
+    for (size_t p = 0; p < n; ++p) y[p] = img[p * size_t(channels) + size_t(c)];
+    const std::vector<float> blur = gaussian_blur(y, w, h, 1, sigma);
+    std::vector<double> hp(n);
+    for (size_t p = 0; p < n; ++p) hp[p] = double(y[p]) - blur[p];
+    return hp;
+}
+
+/// Energy, mean and centred second moments of a pair of high-pass images.
+struct PairMoments {
+    double energy_a = 0, energy_b = 0, cov = 0, var_a = 0, var_b = 0;
+};
+
+PairMoments pair_moments(const std::vector<double>& ha, const std::vector<double>& hb)
+{
+    PairMoments m;
+    double ma = 0, mb = 0;
+    for (size_t p = 0; p < ha.size(); ++p) {
+        m.energy_a += ha[p] * ha[p];
+        m.energy_b += hb[p] * hb[p];
+        ma += ha[p];
+        mb += hb[p];
+    }
+    ma /= double(ha.size());
+    mb /= double(hb.size());
+    for (size_t p = 0; p < ha.size(); ++p) {
+        m.cov += (ha[p] - ma) * (hb[p] - mb);
+        m.var_a += (ha[p] - ma) * (ha[p] - ma);
+        m.var_b += (hb[p] - mb) * (hb[p] - mb);
+    }
+    return m;
+}
+
+DetailScores scores(double energy_x, double energy_ref, double cov, double var_x, double var_ref)
+{
+    DetailScores s;
+    s.energy_ratio = energy_ref > 0 ? energy_x / energy_ref : (energy_x > 0 ? INFINITY : 1.0);
+    s.correlation = var_x > 0 && var_ref > 0 ? cov / std::sqrt(var_x * var_ref) : 0.0;
+    return s;
 }
 
 }  // namespace
@@ -144,27 +197,27 @@ std::vector<double> high_pass(const std::vector<float>& img, int w, int h, int c
 DetailScores detail_scores(const std::vector<float>& a, const std::vector<float>& b, int width, int height,
                            int channels, int c, double sigma)
 {
-    const std::vector<double> ha = high_pass(a, width, height, channels, c, sigma);
-    const std::vector<double> hb = high_pass(b, width, height, channels, c, sigma);
-    double ea = 0, eb = 0, ma = 0, mb = 0;
-    for (size_t p = 0; p < ha.size(); ++p) {
-        ea += ha[p] * ha[p];
-        eb += hb[p] * hb[p];
-        ma += ha[p];
-        mb += hb[p];
+    const PairMoments m = pair_moments(high_pass(a, width, height, channels, c, sigma),
+                                       high_pass(b, width, height, channels, c, sigma));
+    return scores(m.energy_a, m.energy_b, m.cov, m.var_a, m.var_b);
+}
+
+DetailScores detail_scores_two_refs(const std::vector<float>& x, const std::vector<float>& ref_a,
+                                    const std::vector<float>& ref_b, int width, int height, int channels,
+                                    int c, double sigma)
+{
+    SPECDEN_CHECK(ref_a.size() == ref_b.size());
+    std::vector<float> mean(ref_a.size()), diff(ref_a.size());
+    for (size_t i = 0; i < ref_a.size(); ++i) {
+        mean[i] = 0.5f * (ref_a[i] + ref_b[i]);
+        diff[i] = ref_a[i] - ref_b[i];
     }
-    ma /= double(ha.size());
-    mb /= double(hb.size());
-    double cov = 0, va = 0, vb = 0;
-    for (size_t p = 0; p < ha.size(); ++p) {
-        cov += (ha[p] - ma) * (hb[p] - mb);
-        va += (ha[p] - ma) * (ha[p] - ma);
-        vb += (hb[p] - mb) * (hb[p] - mb);
-    }
-    DetailScores s;
-    s.energy_ratio = eb > 0 ? ea / eb : (ea > 0 ? INFINITY : 1.0);
-    s.correlation = va > 0 && vb > 0 ? cov / std::sqrt(va * vb) : 0.0;
-    return s;
+    const std::vector<double> hx = high_pass(x, width, height, channels, c, sigma);
+    const PairMoments m = pair_moments(hx, high_pass(mean, width, height, channels, c, sigma));
+    const PairMoments noise = pair_moments(high_pass(diff, width, height, channels, c, sigma), hx);
+    // Corrected figures may go to or below 0 where the references are all noise: then
+    // the ratio has no meaning and is reported as infinite (energy) or 0 (correlation).
+    return scores(m.energy_a, m.energy_b - noise.energy_a / 4, m.cov, m.var_a, m.var_b - noise.var_a / 4);
 }
 
 }  // namespace specden::core

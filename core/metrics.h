@@ -29,6 +29,17 @@ double relative_mse(const ImageView& x, const ImageView& reference, float exposu
 /// Mean squared difference of channel `c` only, of packed images of `channels`.
 double channel_mse(const std::vector<float>& a, const std::vector<float>& b, int channels, int c);
 
+/// Separable Gaussian blur of every channel of a packed image, edges clamped
+/// (radius ceil(3 sigma)).
+std::vector<float> gaussian_blur(const std::vector<float>& img, int width, int height, int channels,
+                                 double sigma);
+
+/// Colour shift: the chroma error a person sees. Both images (packed display Y, U, V)
+/// are blurred with a Gaussian of `sigma` px first, so that pixel speckle averages
+/// out and blotches and hue shifts remain; then the mean MSE of U and V.
+double colour_shift(const std::vector<float>& yuv, const std::vector<float>& yuv_ref, int width, int height,
+                    double sigma = 4.0);
+
 /// Fine detail kept: the high-pass of an image's display luminance (Y minus its
 /// Gaussian blur with sigma 2 px, edges clamped) against the reference's.
 /// energy_ratio = sum(hp^2) / sum(hp_ref^2): 1 keeps the reference's texture
@@ -40,5 +51,14 @@ struct DetailScores {
 /// `a`, `b`: packed images of `channels`; channel `c` is the luminance.
 DetailScores detail_scores(const std::vector<float>& a, const std::vector<float>& b, int width, int height,
                            int channels, int c, double sigma = 2.0);
+
+/// The same against the truth, from two independent references `ref_a`, `ref_b` of
+/// equal noise: the high-pass of their mean carries half of one reference's noise
+/// variance, which |hp(a) - hp(b)|^2 / 4 estimates, so that is taken off the
+/// reference's energy and variance (the output's covariance with the mean is already
+/// unbiased, its noise being independent of theirs).
+DetailScores detail_scores_two_refs(const std::vector<float>& x, const std::vector<float>& ref_a,
+                                    const std::vector<float>& ref_b, int width, int height, int channels,
+                                    int c, double sigma = 2.0);
 
 }  // namespace specden::core

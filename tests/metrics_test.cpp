@@ -5,6 +5,7 @@
 #include "core/metrics.h"
 #include "plugin/eval.h"
 #include "plugin/prepare.h"
+#include "test_util.h"
 
 #include <doctest/doctest.h>
 
@@ -123,6 +124,17 @@ TEST_CASE("eval: dataset folders are discovered, filtered by scene id and groupe
     CHECK(val[0].spp == 16);
     CHECK(val[3].spp == 64);
     CHECK(val[0].scene == "scene_1012");
+    CHECK(val[0].ref_b_path.empty());
+    // A second reference beside ref.exr is found by its documented name, or another.
+    std::ofstream(root / "train" / "scene_1012" / "ref_b.exr") << "x";
+    std::ofstream(root / "train" / "scene_1013" / "ref_seed2.exr") << "x";
+    val = find_eval_cases(root.string(), "1012-1013");
+    CHECK(val[0].ref_b_path == (root / "train" / "scene_1012" / "ref_b.exr").string());
+    CHECK(val[1].ref_b_path.empty());
+    val = find_eval_cases(root.string(), "1012-1013", "ref_seed2.exr");
+    CHECK(val[0].ref_b_path.empty());
+    CHECK(val[1].ref_b_path == (root / "train" / "scene_1013" / "ref_seed2.exr").string());
+    CHECK(find_eval_cases(root.string(), "1012", "").front().ref_b_path.empty());
     CHECK_THROWS_WITH_AS(find_eval_cases(root.string(), "3000"), doctest::Contains("among scenes 3000"),
                          Error);
     CHECK_THROWS_WITH_AS(find_eval_cases(root.string(), "ab"), doctest::Contains("\"ab\""), Error);
@@ -198,4 +210,139 @@ TEST_CASE("metrics: the detail scores tell kept, blurred, invented and misplaced
     const core::DetailScores noise = core::detail_scores(noisy, grid, w, h, 3, 0);
     CHECK(noise.energy_ratio > 1.1);
     CHECK(noise.correlation < 0.99);
+}
+
+TEST_CASE("metrics: colour shift sees blotches and hue shifts, not speckle")
+{
+    const int w = 40, h = 32;
+    std::vector<float> ref(size_t(w) * h * 3, 0.f);
+    for (size_t p = 0; p < ref.size(); p += 3) ref[p] = 120.f;  // grey: Y only
+    // A hue shift: U off by 6 everywhere. The blur keeps it: (36 + 0) / 2.
+    std::vector<float> shifted = ref;
+    for (size_t p = 0; p < shifted.size(); p += 3) shifted[p + 1] = 6.f;
+    CHECK(core::colour_shift(shifted, ref, w, h) == doctest::Approx(18.0).epsilon(1e-4));
+    // Speckle of the same size, alternating pixel by pixel, averages out: its chroma
+    // MSE is the same 18, its colour shift far below.
+    std::vector<float> speckle = ref;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) speckle[(size_t(y) * w + x) * 3 + 1] = (x + y) % 2 ? 6.f : -6.f;
+    CHECK(0.5 * (core::channel_mse(speckle, ref, 3, 1) + core::channel_mse(speckle, ref, 3, 2)) ==
+          doctest::Approx(18.0));
+    CHECK(core::colour_shift(speckle, ref, w, h) < 0.05);  // what is left is at the clamped edges
+    // Luminance changes are no colour shift.
+    std::vector<float> brighter = ref;
+    for (size_t p = 0; p < brighter.size(); p += 3) brighter[p] += 30.f;
+    CHECK(core::colour_shift(brighter, ref, w, h) == 0.0);
+}
+
+TEST_CASE("metrics: detail scores against two noisy references recover the truth's")
+{
+    const int w = 64, h = 64;
+    std::vector<float> truth(size_t(w) * h * 3, 0.f);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) truth[(size_t(y) * w + x) * 3] = ((x / 3 + y / 3) % 2) ? 130.f : 90.f;
+    const std::vector<float> na = test::random_values(truth.size(), 11, -40.f, 40.f);
+    const std::vector<float> nb = test::random_values(truth.size(), 12, -40.f, 40.f);
+    std::vector<float> a = truth, b = truth;
+    for (size_t i = 0; i < truth.size(); ++i) a[i] += na[i], b[i] += nb[i];
+    // The output is the truth itself: against one noisy reference it looks as if it
+    // lost texture and put it in the wrong place; against the truth it keeps all of it.
+    const core::DetailScores raw = core::detail_scores(truth, a, w, h, 3, 0);
+    const core::DetailScores corrected = core::detail_scores_two_refs(truth, a, b, w, h, 3, 0);
+    CHECK(raw.energy_ratio < 0.8);
+    CHECK(raw.correlation < 0.9);
+    CHECK(corrected.energy_ratio == doctest::Approx(1.0).epsilon(0.08));
+    CHECK(corrected.correlation == doctest::Approx(1.0).epsilon(0.05));
+    // A blurred output stays below 1 against the truth too.
+    const std::vector<float> blurred = core::gaussian_blur(truth, w, h, 3, 1.5);
+    CHECK(core::detail_scores_two_refs(blurred, a, b, w, h, 3, 0).energy_ratio < 0.5);
+}
+
+namespace {
+
+/// A 3-channel float image of packed linear RGB, with a samplesPerPixel attribute.
+OIIO::ImageBuf rgb_image(const std::vector<float>& rgb, int w, int h, int spp)
+{
+    OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::FLOAT);
+    spec.attribute("samplesPerPixel", spp);
+    OIIO::ImageBuf buf(spec);
+    buf.set_pixels(OIIO::ROI(0, w, 0, h, 0, 1, 0, 3), OIIO::TypeDesc::FLOAT, rgb.data());
+    return buf;
+}
+
+}  // namespace
+
+TEST_CASE("eval: two independent references estimate the error against the truth")
+{
+    Options opt;
+    opt.model = SPECDEN_TEST_MODEL;
+    opt.precision = "fp32";
+    auto pipeline = load_pipeline(opt, {true, true, false});
+    const std::string dir = SPECDEN_TEST_DATA;
+    // The truth: the fixture's reference. Two references with independent,
+    // multiplicative noise of equal spread (as two renders of equal spp have).
+    std::vector<float> truth(64 * 64 * 3);
+    OIIO::ImageBuf ref_file(dir + "/glass64_ref.exr");
+    ref_file.get_pixels(OIIO::ROI(0, 64, 0, 64, 0, 1, 0, 3), OIIO::TypeDesc::FLOAT, truth.data());
+    auto perturbed = [&](uint32_t seed, float spread) {
+        const std::vector<float> n = test::random_values(truth.size(), seed, -spread, spread);
+        std::vector<float> v = truth;
+        for (size_t i = 0; i < v.size(); ++i) v[i] *= 1.f + n[i];
+        return v;
+    };
+    const OIIO::ImageBuf a = rgb_image(perturbed(21, 0.2f), 64, 64, 512);
+    const OIIO::ImageBuf b = rgb_image(perturbed(22, 0.2f), 64, 64, 512);
+    const OIIO::ImageBuf exact = rgb_image(truth, 64, 64, 512);
+    // A "noisy input" much closer to the truth than either reference (the fixture's
+    // AOVs, colour of its own), so that the reference's noise dominates its raw score.
+    OIIO::ImageBuf noisy;
+    noisy.copy(OIIO::ImageBuf(dir + "/glass64_spp0016.exr"), OIIO::TypeDesc::FLOAT);
+    const std::vector<float> close = perturbed(23, 0.06f);
+    noisy.set_pixels(OIIO::ROI(0, 64, 0, 64, 0, 1, 0, 3), OIIO::TypeDesc::FLOAT, close.data());
+
+    const std::vector<MetricRow> raw = evaluate(*pipeline, noisy, a);
+    CHECK(raw[0].truth.images == 0);
+    const std::vector<MetricRow> rows = evaluate(*pipeline, noisy, a, {}, 0, &b);
+    const std::vector<MetricRow> against_truth = evaluate(*pipeline, noisy, exact);
+    // The raw figures are those against a alone, as without b.
+    CHECK(rows[0].mse == raw[0].mse);
+    // Mostly the reference's noise in the raw score; the corrected one is the score
+    // against the truth (up to a's exposure and the display curve's bend).
+    CHECK(rows[0].mse > 3 * against_truth[0].mse);
+    CHECK(rows[0].truth.mse == doctest::Approx(against_truth[0].mse).epsilon(0.15));
+    CHECK(rows[0].chroma_mse > 3 * against_truth[0].chroma_mse);
+    CHECK(rows[0].truth.chroma_mse == doctest::Approx(against_truth[0].chroma_mse).epsilon(0.15));
+    for (size_t r : {size_t(0), size_t(1), size_t(2)}) {
+        CAPTURE(rows[r].name);
+        const MetricRow::Truth& t = rows[r].truth;
+        REQUIRE(t.images == 1);
+        CHECK(t.mse == doctest::Approx(against_truth[r].mse).epsilon(0.15));
+        CHECK(t.luma_mse == doctest::Approx(against_truth[r].luma_mse).epsilon(0.15));
+        CHECK(t.raw_mse == rows[r].mse);
+        CHECK(t.psnr == doctest::Approx(core::psnr_from_mse(t.mse)));
+    }
+    for (const MetricRow& r : rows)
+        if (r.section == "b") CHECK(r.truth.images == 0);  // built from reference a itself
+    // Averaging keeps the truth over the images that have it, and the formats print it.
+    const std::vector<MetricRow> mean = average_rows({raw, rows});
+    CHECK(mean[0].truth.images == 1);
+    CHECK(mean[0].truth.mse == rows[0].truth.mse);
+    CHECK(mean[0].colour_shift == doctest::Approx((raw[0].colour_shift + rows[0].colour_shift) / 2));
+    const std::vector<EvalGroup> groups{{"16 spp", 2, mean}};
+    const std::string md = format_eval(groups, "md");
+    CHECK(md.find("against the truth (noise-corrected with a second reference, 1 images)") != std::string::npos);
+    CHECK(md.find("| colour shift | shift / input's |") != std::string::npos);
+    const core::Json json = core::parse_json(format_eval(groups, "json"), "eval json");
+    const double share = json.at(0).at("rows").at(0).at("truth").at("ref_noise_share").at("mse");
+    CHECK(share == doctest::Approx(1.0 - rows[0].truth.mse / rows[0].mse).epsilon(1e-3));
+    const std::string csv = format_eval(groups, "csv");
+    CHECK(csv.find(",truth_mse,") != std::string::npos);
+
+    // References of unequal spp (or size) cannot be corrected this way: an error names both.
+    std::vector<float> half(32 * 32 * 3, 0.1f);
+    const OIIO::ImageBuf b_1024 = rgb_image(truth, 64, 64, 1024), small = rgb_image(half, 32, 32, 512);
+    CHECK_THROWS_WITH_AS(evaluate(*pipeline, noisy, a, {}, 0, &b_1024),
+                         doctest::Contains("needs two references of equal spp"), Error);
+    CHECK_THROWS_WITH_AS(evaluate(*pipeline, noisy, a, {}, 0, &small),
+                         doctest::Contains("second reference is 32x32"), Error);
 }

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <unistd.h>
 #include <map>
+#include <optional>
 
 namespace specden::cli {
 
@@ -25,11 +26,18 @@ int run_eval(const std::vector<std::string>& args)
         .exit_on_error(false);
     ap.arg("filename").hidden().action([&](OIIO::cspan<const char*> a) { noisy.emplace_back(a[0]); });
     ap.arg("--ref FILE").help("Reference for the noisy images given").defaultval("");
+    ap.arg("--ref-b FILE").dest("ref_b")
+        .help("A second, independent reference of the same spp: adds the noise-corrected scores")
+        .defaultval("");
     std::vector<std::string> datasets;
     ap.arg("--dataset DIR")
         .help("Evaluate every scene folder below DIR (ref.exr + sppNNNN.exr); repeat for several")
         .action([&](OIIO::cspan<const char*> a) { datasets.emplace_back(a[1]); });
     ap.arg("--scenes LIST").help("Scene ids and ranges to take, e.g. 1012-1015").defaultval("");
+    ap.arg("--second-ref NAME").dest("second_ref")
+        .help("File name of a scene's second reference, beside ref.exr (default ref_b.exr; \"\": none)")
+        .defaultval(second_reference_name);
+    ap.arg("--per-scene").dest("per_scene").help("A table per scene and spp, not only per spp").store_true();
     ap.arg("--format FMT").help("md, csv or json").defaultval("md");
     ap.arg("-o FILE").dest("output").help("Write the table to FILE instead of stdout").defaultval("");
     ap.arg("--model FILE").help("SRd weights (default: shipped srd)").defaultval("");
@@ -54,21 +62,26 @@ int run_eval(const std::vector<std::string>& args)
         SPECDEN_ERROR("eval: give either --ref REF.exr with noisy images, or --dataset DIR");
     if (!ref.empty() && noisy.empty())
         SPECDEN_ERROR("eval: --ref needs at least one noisy image");
+    const std::string ref_b = ap["ref_b"].get();
+    if (!ref_b.empty() && ref.empty())
+        SPECDEN_ERROR("eval: --ref-b goes with --ref (in a dataset, a scene's second reference is its ",
+                      second_reference_name, ", or --second-ref NAME)");
     const std::string format = ap["format"].get();
     if (format != "md" && format != "csv" && format != "json")
         SPECDEN_ERROR("eval: unknown format \"", format, "\" (expected md, csv or json)");
 
     std::vector<EvalCase> cases;
     if (!datasets.empty()) {
-        cases = find_eval_cases(datasets, ap["scenes"].get());
+        cases = find_eval_cases(datasets, ap["scenes"].get(), ap["second_ref"].get());
     } else {
         for (const auto& n : noisy) {
             if (!std::filesystem::exists(n)) SPECDEN_ERROR(n, ": no such file");
             OIIO::ImageBuf buf(n);
             const int spp = buf.spec().get_int_attribute("samplesPerPixel", 0);
-            cases.push_back({n, n, ref, spp});
+            cases.push_back({n, n, ref, spp, ref_b});
         }
         if (!std::filesystem::exists(ref)) SPECDEN_ERROR(ref, ": no such file");
+        if (!ref_b.empty() && !std::filesystem::exists(ref_b)) SPECDEN_ERROR(ref_b, ": no such file");
     }
 
     Options opt;
@@ -88,21 +101,34 @@ int run_eval(const std::vector<std::string>& args)
     const bool fast = !opt.fast_model.empty() || std::filesystem::exists(shipped_model_path("fast"));
     auto pipeline = load_pipeline(opt, {true, true, single, fast});
     const int threads = ap["threads"].get<int>();
+    if (threads < 0)
+        SPECDEN_ERROR("eval: --threads ", threads, " is out of range: expected 0 (all cores) or more");
     const bool progress = isatty(2);
 
-    std::map<int, std::vector<std::vector<MetricRow>>> by_spp;
+    // Groups by spp (and scene with --per-scene), in spp order.
+    const bool per_scene = ap["per_scene"].get<int>() != 0;
+    std::map<std::pair<int, std::string>, std::vector<std::vector<MetricRow>>> by_group;
+    int with_ref_b = 0;
     for (size_t i = 0; i < cases.size(); ++i) {
         const EvalCase& c = cases[i];
         if (progress)
             std::fprintf(stderr, "\r[%zu/%zu] %s", i + 1, cases.size(), c.noisy_path.c_str());
-        by_spp[c.spp].push_back(
-            evaluate(*pipeline, OIIO::ImageBuf(c.noisy_path), OIIO::ImageBuf(c.ref_path), {}, threads));
+        std::optional<OIIO::ImageBuf> second;
+        if (!c.ref_b_path.empty()) second.emplace(c.ref_b_path), ++with_ref_b;
+        by_group[{c.spp, per_scene ? c.scene : ""}].push_back(
+            evaluate(*pipeline, OIIO::ImageBuf(c.noisy_path), OIIO::ImageBuf(c.ref_path), {}, threads,
+                     second ? &*second : nullptr));
     }
     if (progress) std::fprintf(stderr, "\n");
+    if (!datasets.empty())
+        std::fprintf(stderr, "specden eval: %d of %zu images have a second reference (%s)\n", with_ref_b,
+                     cases.size(), ap["second_ref"].get().c_str());
     std::vector<EvalGroup> groups;
-    for (const auto& [spp, images] : by_spp)
-        groups.push_back({spp > 0 ? std::to_string(spp) + " spp" : "unknown spp", int(images.size()),
-                          average_rows(images)});
+    for (const auto& [key, images] : by_group) {
+        std::string label = key.first > 0 ? std::to_string(key.first) + " spp" : "unknown spp";
+        if (!key.second.empty()) label = key.second + ", " + label;
+        groups.push_back({label, int(images.size()), average_rows(images)});
+    }
     const std::string text = format_eval(groups, format);
     const std::string output = ap["output"].get();
     if (output.empty()) {
