@@ -10,6 +10,7 @@ add_library(specden_core STATIC
   image_stats.cpp
   input_process.cpp
   json_fields.cpp
+  kernel_filter.cpp
   metrics.cpp
   model.cpp
   network.cpp

@@ -10,6 +10,7 @@ add_executable(specden_tests
   variance_test.cpp
   demodulation_test.cpp
   grey_test.cpp
+  kernel_filter_test.cpp
   layers_test.cpp
   sequence_test.cpp
   symmetry_test.cpp
