@@ -232,6 +232,18 @@ TEST_CASE("command: a chain denoises and writes - bad input fails and loses noth
           std::string::npos);
     CHECK(run_error({fixture, "--denoise:tile=abc" + m}).find("\"abc\" is not an integer") !=
           std::string::npos);
+    // Counts below their range are refused with the value named, before any work.
+    CHECK(run_error({"--threads", "-3", fixture, "--denoise" + m, "-o", out})
+              .find("--threads: N \"-3\" is out of range: expected 0 (all cores) or more") != std::string::npos);
+    CHECK(run_error({"--maxmem", "0", fixture}).find("\"0\" is out of range") != std::string::npos);
+    CHECK(run_error({fixture, "--denoise:tile=-8" + m}).find("tile \"-8\" is out of range") != std::string::npos);
+    // A result that no -o writes is computed with a warning, not silently thrown away.
+    cli::RunStats stats;
+    CHECK(cli::run_chain({fixture, "--denoise" + m}, &stats) == 0);
+    REQUIRE(stats.warnings.size() == 1);
+    CHECK(stats.warnings[0].find("not written: add -o FILE") != std::string::npos);
+    CHECK(cli::run_chain({fixture, "--denoise" + m, "-o", out}, &stats) == 0);
+    CHECK(stats.warnings.empty());
 
     // Refuses to overwrite an input; the file is unchanged.
     fs::copy_file(fixture, dir + "/in.exr");

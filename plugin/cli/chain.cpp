@@ -68,6 +68,16 @@ int to_int(const std::string& cmd, const std::string& what, const std::string& v
     return OIIO::Strutil::stoi(v);
 }
 
+/// An integer of at least `min`, the error naming the value otherwise.
+int to_count(const std::string& cmd, const std::string& what, const std::string& v, int min,
+             const char* meaning)
+{
+    const int n = to_int(cmd, what, v);
+    if (n < min)
+        SPECDEN_ERROR(cmd, ": ", what, " \"", v, "\" is out of range: expected ", meaning);
+    return n;
+}
+
 float to_float(const std::string& cmd, const std::string& what, const std::string& v)
 {
     char* end = nullptr;
@@ -179,8 +189,9 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     }
     if (m.count("precision")) opt.precision = m.at("precision");
     if (m.count("exposure")) opt.exposure = to_float("--denoise", "exposure", m.at("exposure"));
-    if (m.count("maxmem")) opt.max_memory_mb = to_int("--denoise", "maxmem", m.at("maxmem"));
-    if (m.count("tile")) opt.tile = to_int("--denoise", "tile", m.at("tile"));
+    if (m.count("maxmem"))
+        opt.max_memory_mb = to_count("--denoise", "maxmem", m.at("maxmem"), 1, "1 MiB or more");
+    if (m.count("tile")) opt.tile = to_count("--denoise", "tile", m.at("tile"), 0, "0 (auto) or more pixels");
     // One Denoiser per distinct setting, kept for the following frames of a
     // sequence: the models are read and the networks built once per run.
     std::string key;
@@ -277,11 +288,15 @@ const std::vector<Command>& commands()
                         stdout);
          }},
         {"--threads", 1, "N", "Threads (0 = all cores)", false, {},
-         [](State& s, const auto& a, const auto&) { s.threads = to_int("--threads", "N", a[0]); }},
+         [](State& s, const auto& a, const auto&) {
+             s.threads = to_count("--threads", "N", a[0], 0, "0 (all cores) or more");
+         }},
         {"--maxmem", 1, "MiB", "Default memory cap for --denoise", false, {},
-         [](State& s, const auto& a, const auto&) { s.max_memory_mb = to_int("--maxmem", "MiB", a[0]); }},
+         [](State& s, const auto& a, const auto&) {
+             s.max_memory_mb = to_count("--maxmem", "MiB", a[0], 1, "1 MiB or more");
+         }},
         {"--tile", 1, "PX", "Default tile size for --denoise", false, {},
-         [](State& s, const auto& a, const auto&) { s.tile = to_int("--tile", "PX", a[0]); }},
+         [](State& s, const auto& a, const auto&) { s.tile = to_count("--tile", "PX", a[0], 0, "0 (auto) or more"); }},
         {"--info", 0, "", "Print what each --denoise did (precision, tiles, kernels)", false, {},
          [](State& s, const auto&, const auto&) { s.info = true; }},
         {"--inplace", 0, "", "Allow -o to overwrite an input file", false, {},
@@ -440,6 +455,18 @@ std::vector<std::string> outputs_of(const std::vector<Step>& steps)
     return out;
 }
 
+/// A warning when a --denoise result is computed and then neither written by an
+/// -o nor measured by an --eval: the work would be thrown away without a word.
+std::string unused_result_warning(const std::vector<Step>& steps)
+{
+    bool pending = false;
+    for (const Step& step : steps) {
+        if (step.command == "--denoise") pending = true;
+        else if (step.command == "-o" || step.command == "--eval") pending = false;
+    }
+    return pending ? "warning: the result of the last --denoise is not written: add -o FILE after it" : "";
+}
+
 std::string clock_time(double seconds)
 {
     const long t = long(seconds + 0.5);
@@ -536,6 +563,10 @@ int run_chain(const std::vector<std::string>& args, RunStats* stats)
         return 0;
     }
     Session session;
+    if (const std::string w = unused_result_warning(chain.steps); !w.empty()) {
+        std::fprintf(stderr, "specden: %s\n", w.c_str());
+        session.stats.warnings.push_back(w);
+    }
     int status = 0;
     if (chain.sequence) {
         status = run_sequence(chain, session);

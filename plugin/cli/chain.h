@@ -37,6 +37,7 @@ Chain parse_chain(const std::vector<std::string>& args);
 struct RunStats {
     int frames_written = 0, frames_skipped = 0, frames_failed = 0;
     int denoisers_loaded = 0;  ///< model sets read: once per --denoise setting, not per frame
+    std::vector<std::string> warnings;  ///< also printed on stderr
 };
 
 /// Parses and runs the chain; throws specden::Error on any user error. Returns the
