@@ -11,11 +11,14 @@ add_library(specden_core STATIC
   input_process.cpp
   json_fields.cpp
   kernel_filter.cpp
+  kernel_reconstruction.cpp
+  kernel_reconstruction_op.cpp
   metrics.cpp
   model.cpp
   network.cpp
   op.cpp
   output_process.cpp
+  planar.cpp
   pool.cpp
   tiling.cpp
   transfer.cpp

@@ -70,6 +70,9 @@ Model Model::untrained(const UNetDesc& net, const Features& features, TransferKi
         k.values.resize(size_t(layer.out_channels) * layer.in_channels * 9);
         for (float& v : k.values)
             v = float(normal() * stddev);
+        // A kernel-predicting head starts at zero: equal logits, so every kernel is a
+        // box filter and every blend weight 1/2, the same filter at every pixel.
+        if (net.kernel_predicting() && layer.name == "dec_conv0") std::fill(k.values.begin(), k.values.end(), 0.f);
         w.tensors[layer.name + ".weight"] = std::move(k);
         w.tensors[layer.name + ".bias"] =
             WeightTensor{{layer.out_channels}, std::vector<float>(layer.out_channels, 0.f)};

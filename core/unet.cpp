@@ -41,12 +41,23 @@ UNetDesc UNetDesc::fast()
     return d;
 }
 
+UNetDesc UNetDesc::balanced_kernel()
+{
+    UNetDesc d = balanced();
+    d.name = "balanced-kernel";
+    d.kernel_size = 5;
+    d.kernel_scales = 3;
+    d.out_channels = d.kernel_head_channels();
+    return d;
+}
+
 UNetDesc UNetDesc::by_name(const std::string& name)
 {
     if (name == "srd") return srd();
     if (name == "balanced") return balanced();
     if (name == "fast") return fast();
-    SPECDEN_ERROR("unknown network \"", name, "\" (expected srd, balanced or fast)");
+    if (name == "balanced-kernel") return balanced_kernel();
+    SPECDEN_ERROR("unknown network \"", name, "\" (expected srd, balanced, fast or balanced-kernel)");
 }
 
 void UNetDesc::validate() const
@@ -60,8 +71,21 @@ void UNetDesc::validate() const
         if (c < 1 || c > 4096) SPECDEN_ERROR("network \"", name, "\": encoder channel count ", c);
     for (int c : dec_channels)
         if (c < 1 || c > 4096) SPECDEN_ERROR("network \"", name, "\": decoder channel count ", c);
-    if (out_channels < 1 || out_channels > 64)
+    if (out_channels < 1 || out_channels > 256)
         SPECDEN_ERROR("network \"", name, "\": output channel count ", out_channels);
+    if (kernel_size < 0 || (kernel_size > 0 && (kernel_size % 2 == 0 || kernel_size > 15)))
+        SPECDEN_ERROR("network \"", name, "\": kernel size ", kernel_size, ", expected 0 or an odd size up to 15");
+    if (kernel_predicting()) {
+        // Tiles start at multiples of the U-Net's alignment; the coarsest scale's
+        // box grid must be the image's.
+        if (kernel_scales < 1 || (1 << (kernel_scales - 1)) > alignment_px())
+            SPECDEN_ERROR("network \"", name, "\": ", kernel_scales, " kernel scales, expected 1 to ",
+                          levels());
+        if (out_channels != kernel_head_channels())
+            SPECDEN_ERROR("network \"", name, "\": a kernel-predicting head of ", kernel_scales, " scales of ",
+                          kernel_size, "x", kernel_size, " needs ", kernel_head_channels(),
+                          " output channels, not ", out_channels);
+    }
 }
 
 std::string UNetDesc::to_json() const
@@ -69,13 +93,20 @@ std::string UNetDesc::to_json() const
     const char* act = activation == Activation::ReLU        ? "relu"
                       : activation == Activation::LeakyReLU ? "leaky_relu"
                                                             : "none";
-    return dump_json(Json{{"name", name},
-                          {"enc_channels", enc_channels},
-                          {"dec_channels", dec_channels},
-                          {"activation", act},
-                          {"slope", slope},
-                          {"linear_output", linear_output},
-                          {"out_channels", out_channels}});
+    Json j{{"name", name},
+           {"enc_channels", enc_channels},
+           {"dec_channels", dec_channels},
+           {"activation", act},
+           {"slope", slope},
+           {"linear_output", linear_output},
+           {"out_channels", out_channels}};
+    // Only kernel-predicting networks carry the keys, so that every description
+    // written before them reads back as the same text.
+    if (kernel_predicting()) {
+        j["kernel_size"] = kernel_size;
+        j["kernel_scales"] = kernel_scales;
+    }
+    return dump_json(j);
 }
 
 UNetDesc UNetDesc::from_json(const std::string& text, const std::string& what)
@@ -108,8 +139,16 @@ UNetDesc UNetDesc::from_json(const std::string& text, const std::string& what)
     d.slope = float(json_number(field("slope"), what + " slope"));
     d.linear_output = json_bool(field("linear_output"), what + " linear_output");
     const uint64_t out_channels = json_index(field("out_channels"), what + " out_channels");
-    if (out_channels > 64) SPECDEN_ERROR(what, ": output channel count ", out_channels);
+    if (out_channels > 256) SPECDEN_ERROR(what, ": output channel count ", out_channels);
     d.out_channels = int(out_channels);
+    if (const Json* k = json_find(j, "kernel_size")) {
+        const uint64_t size = json_index(*k, what + " kernel_size");
+        const Json* scales = json_find(j, "kernel_scales");
+        const uint64_t n = scales ? json_index(*scales, what + " kernel_scales") : 1;
+        if (size > 15 || n > 7) SPECDEN_ERROR(what, ": kernel size ", size, " at ", n, " scales");
+        d.kernel_size = int(size);
+        d.kernel_scales = int(n);
+    }
     d.validate();
     return d;
 }

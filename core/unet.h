@@ -24,6 +24,15 @@ struct UNetDesc {
     float slope = 0.f;          ///< for LeakyReLU
     bool linear_output = true;  ///< dec_conv0 without activation
     int out_channels = 3;
+    /// Kernel prediction (core/kernel_reconstruction.h): 0 for a direct-prediction
+    /// network, whose output is the colour; else the odd size k of the per-pixel
+    /// kernels, and dec_conv0 predicts kernel_scales * k^2 logits plus
+    /// kernel_scales - 1 blend weights (out_channels must be that count).
+    int kernel_size = 0;
+    int kernel_scales = 1;
+    bool kernel_predicting() const { return kernel_size > 0; }
+    /// The output channels a kernel-predicting head needs.
+    int kernel_head_channels() const { return kernel_scales * kernel_size * kernel_size + kernel_scales - 1; }
 
     /// Chaitanya et al. 2017's direct-prediction autoencoder without recurrence:
     /// channels grow by 4/3 per level, leaky ReLU 0.1, decoder mirrors the encoder.
@@ -32,7 +41,9 @@ struct UNetDesc {
     static UNetDesc balanced();
     /// A preview network with a quarter of srd's FLOPs per pixel (mode "fast").
     static UNetDesc fast();
-    /// "srd", "balanced" or "fast"; throws specden::Error for other names.
+    /// balanced()'s backbone predicting 5 x 5 kernels at three scales (full, 1/2, 1/4).
+    static UNetDesc balanced_kernel();
+    /// "srd", "balanced", "fast" or "balanced-kernel"; throws specden::Error for other names.
     static UNetDesc by_name(const std::string& name);
 
     int levels() const { return int(enc_channels.size()); }

@@ -73,12 +73,19 @@ UNetFilter::UNetFilter(Model model, const FilterOptions& options)
 {
 }
 
+TensorId UNetFilter::add_head(Network& net, TensorId input) const
+{
+    const UNetDesc& d = m_model.net();
+    const TensorId out = build_unet(net, d, input);
+    return d.kernel_predicting() ? net.add_kernel_reconstruction(out, input, d.kernel_size, d.kernel_scales) : out;
+}
+
 std::unique_ptr<Network> UNetFilter::build(int tile_width, int tile_height) const
 {
     auto net = std::make_unique<Network>(m_engine, m_dtype, m_model.weights());
     net->set_debug_guards(m_options.debug_guards);
     TensorId in = net->add_input(tile_height, tile_width, m_model.features(), m_model.transfer());
-    TensorId out = build_unet(*net, m_model.net(), in);
+    TensorId out = add_head(*net, in);
     net->add_output(out, m_model.transfer());
     return net;
 }
@@ -93,7 +100,7 @@ TilePlan UNetFilter::plan(int width, int height)
         // size; measure it once, on the smallest network.
         Network probe(m_engine, m_dtype, m_model.weights());
         TensorId in = probe.add_input(align, align, m_model.features(), m_model.transfer());
-        m_overlap_px = round_up(probe.receptive_radius_px(build_unet(probe, m_model.net(), in)), align);
+        m_overlap_px = round_up(probe.receptive_radius_px(add_head(probe, in)), align);
     }
     int tw, th;
     if (m_options.tile_px > 0) {
@@ -165,7 +172,9 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     // cyclically (G, B, R and B, R, G), and the three results, turned back, are
     // averaged: the filter then commutes with those rotations, so an input whose
     // channels are equal gives an output whose channels are equal.
-    const int passes = m_options.rotate_channels ? 3 : 1;
+    // A kernel-predicting network applies one kernel to R, G and B, so it already
+    // commutes with their rotations: one pass.
+    const int passes = m_options.rotate_channels && !m_model.net().kernel_predicting() ? 3 : 1;
     const int n_tiles = int(tiles.tiles.size());
     std::vector<float> turned_color, turned_albedo, pass_result;
     for (int r = 0; r < passes; ++r) {

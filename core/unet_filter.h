@@ -78,6 +78,8 @@ public:
 
 private:
     std::unique_ptr<Network> build(int tile_width, int tile_height) const;
+    /// The U-Net and, for a kernel-predicting one, the reconstruction after it.
+    TensorId add_head(Network& net, TensorId input) const;
 
     Model m_model;
     FilterOptions m_options;

@@ -11,6 +11,7 @@ add_executable(specden_tests
   demodulation_test.cpp
   grey_test.cpp
   kernel_filter_test.cpp
+  kernel_network_test.cpp
   layers_test.cpp
   sequence_test.cpp
   symmetry_test.cpp

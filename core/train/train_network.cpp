@@ -3,6 +3,7 @@
 
 #include "core/bf16.h"
 #include "core/error.h"
+#include "core/planar.h"
 
 #include <algorithm>
 #include <cstdlib>
@@ -166,20 +167,6 @@ Tensor TrainNetwork::diff(int id) const { return {m_tensors[id].desc, m_tensors[
 
 namespace {
 
-float load(const TensorDesc& t, const void* p, size_t i)
-{
-    return t.dtype == DataType::F32 ? static_cast<const float*>(p)[i]
-                                    : float_from_bf16(static_cast<const uint16_t*>(p)[i]);
-}
-
-void store(const TensorDesc& t, void* p, size_t i, float v)
-{
-    if (t.dtype == DataType::F32)
-        static_cast<float*>(p)[i] = v;
-    else
-        static_cast<uint16_t*>(p)[i] = bf16_from_float(v);
-}
-
 /// Copies image by image: per image, `a` then `b` (channels are blocked, so the
 /// channel blocks of one image are contiguous).
 void concat_copy(const Tensor& a, const Tensor& b, const Tensor& dst)
@@ -194,32 +181,6 @@ void concat_copy(const Tensor& a, const Tensor& b, const Tensor& dst)
         std::memcpy(pd + n * (na + nb), pa + n * na, na);
         std::memcpy(pd + n * (na + nb) + na, pb + n * nb, nb);
     }
-}
-
-/// Planar [batch][channels][h][w] floats <-> the blocked layout of `t` (padded
-/// channels stay 0 when packing).
-void pack_planar(const TensorDesc& t, int channels, const std::vector<float>& planar, void* blocked)
-{
-    SPECDEN_CHECK(planar.size() == size_t(t.batch) * channels * t.height * t.width);
-    std::memset(blocked, 0, t.byte_size());
-    for (int n = 0; n < t.batch; ++n)
-        for (int c = 0; c < channels; ++c)
-            for (int y = 0; y < t.height; ++y)
-                for (int x = 0; x < t.width; ++x)
-                    store(t, blocked, t.offset(c, y, x, n),
-                          planar[((size_t(n) * channels + c) * t.height + y) * t.width + x]);
-}
-
-std::vector<float> unpack_planar(const TensorDesc& t, int channels, const void* blocked)
-{
-    std::vector<float> planar(size_t(t.batch) * channels * t.height * t.width);
-    for (int n = 0; n < t.batch; ++n)
-        for (int c = 0; c < channels; ++c)
-            for (int y = 0; y < t.height; ++y)
-                for (int x = 0; x < t.width; ++x)
-                    planar[((size_t(n) * channels + c) * t.height + y) * t.width + x] =
-                        load(t, blocked, t.offset(c, y, x, n));
-    return planar;
 }
 
 void add_into(const TensorDesc& t, void* dst, const void* src)
@@ -265,6 +226,13 @@ std::vector<float> TrainNetwork::output() const
 {
     const TensorInfo& t = m_tensors[m_output_id];
     return unpack_planar(t.desc, t.segments[0], t.value);
+}
+
+std::vector<float> TrainNetwork::input_values(int channels) const
+{
+    const TensorInfo& t = m_tensors[m_input_id];
+    SPECDEN_CHECK(channels <= t.segments[0]);
+    return unpack_planar(t.desc, channels, t.value);
 }
 
 std::vector<float> TrainNetwork::input_gradient() const

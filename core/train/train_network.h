@@ -47,6 +47,9 @@ public:
     /// Back-propagates `diff_output` (same layout as output()) into every Param's
     /// gradients; gradients are overwritten, not accumulated across calls.
     void backward(const std::vector<float>& diff_output);
+    /// The first `channels` channels of the network-space input, planar
+    /// [batch][channels][height][width]: the colour a kernel-predicting head filters.
+    std::vector<float> input_values(int channels) const;
     /// Gradient of the input, planar like set_input_planar (tests).
     std::vector<float> input_gradient() const;
 

@@ -2,6 +2,7 @@
 #include "trainer.h"
 
 #include "core/error.h"
+#include "core/kernel_reconstruction.h"
 
 #include <algorithm>
 #include <chrono>
@@ -115,12 +116,30 @@ StepResult Trainer::step()
                 target[(size_t(n) * 3 + ch) * plane + p] = t[p * 3 + ch];
     }
     m_net->forward();
-    const std::vector<float> out = m_net->output();
-    std::vector<float> grad(out.size());
+    std::vector<float> out = m_net->output();
     StepResult r;
     r.step = m_step;
-    r.loss = loss_and_gradient(m_options.loss, out.data(), target.data(), batch, s, s, grad.data());
-    m_net->backward(grad);
+    const UNetDesc& net = m_initial.net();
+    if (net.kernel_predicting()) {
+        // The head's kernels filter the network-space colour; the loss sees the result.
+        const kernel::ReconstructionDesc rd{net.kernel_size, net.kernel_scales, s, s, 3};
+        const size_t head = size_t(rd.head_channels()) * plane;
+        const std::vector<float> color = m_net->input_values(3);
+        std::vector<float> image(size_t(batch) * 3 * plane), grad(image.size()), d_head(out.size());
+        std::vector<kernel::ReconstructionState> states(static_cast<size_t>(batch));
+        for (int n = 0; n < batch; ++n)
+            kernel::reconstruct(rd, out.data() + size_t(n) * head, color.data() + size_t(n) * 3 * plane,
+                                image.data() + size_t(n) * 3 * plane, &states[size_t(n)]);
+        r.loss = loss_and_gradient(m_options.loss, image.data(), target.data(), batch, s, s, grad.data());
+        for (int n = 0; n < batch; ++n)
+            kernel::reconstruct_backward(rd, states[size_t(n)], grad.data() + size_t(n) * 3 * plane,
+                                         d_head.data() + size_t(n) * head);
+        m_net->backward(d_head);
+    } else {
+        std::vector<float> grad(out.size());
+        r.loss = loss_and_gradient(m_options.loss, out.data(), target.data(), batch, s, s, grad.data());
+        m_net->backward(grad);
+    }
     if (m_collective)
         r.reduce_seconds = average_over_processes(r.loss);
     // After the sum every process sees the same gradients, so all skip alike.

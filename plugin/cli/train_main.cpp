@@ -99,7 +99,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
         .action([&](OIIO::cspan<const char*> a) { data.emplace_back(a[1]); });  // a[0]: the option
     ap.arg("--val-scenes LIST").dest("val_scenes").help("Scene ids held out for validation, e.g. 1012-1015").defaultval("");
     ap.arg("--grey-scenes LIST").dest("grey_scenes").help("Scene ids whose target is made achromatic (R = G = B = Y of the reference): the dataset's grey scenes; \"\" for none").defaultval("2000-2999");
-    ap.arg("--net NAME").help("srd, balanced, fast, or a JSON file with a network description").defaultval("srd");
+    ap.arg("--net NAME").help("srd, balanced, fast, balanced-kernel (kernel-predicting), or a JSON file with a network description").defaultval("srd");
     ap.arg("--features LIST").help("Input features: color,albedo,normal,depth (default; with --init, the model's own), variance; with --init, new ones start at weight 0").defaultval("");
     ap.arg("--transfer NAME").help("pu, log or linear").defaultval("pu");
     ap.arg("--loss NAME").help("mix (0.84 MS-SSIM + 0.16 L1), l1, l2, luma-chroma or mix-luma-chroma (mix on Y, U, V)").defaultval("mix");
@@ -121,6 +121,9 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("--resume FILE").help("Continue from a checkpoint").defaultval("");
     ap.arg("--demodulate").store_true().help("Denoise colour divided by the albedo and multiply it back (kept texture; the model then needs albedo)");
     ap.arg("--init FILE").help("Start from these weights instead of He initialisation").defaultval("");
+    ap.arg("--init-backbone FILE").dest("init_backbone")
+        .help("Start --net from FILE's weights wherever a layer has the same shape (e.g. a kernel-predicting head on a trained direct network); the other layers start as --net's own")
+        .defaultval("");
     ap.arg("--ocio FILE").help("OCIO config for the luma-chroma matrix").defaultval("");
     ap.arg("-o FILE").dest("output").help("Trained weights file to write").defaultval("");
     if (ap.parse_args(argc, argv) < 0)
@@ -136,7 +139,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
 
     core::UNetDesc net;
     const std::string net_name = ap["net"].get();
-    if (net_name == "srd" || net_name == "balanced" || net_name == "fast") {
+    if (net_name == "srd" || net_name == "balanced" || net_name == "fast" || net_name == "balanced-kernel") {
         net = core::UNetDesc::by_name(net_name);
     } else {
         std::ifstream in(net_name);
@@ -151,6 +154,30 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     const uint32_t seed = uint32_t(ap["seed"].get<int>());
     core::Model initial = ap["init"].get().empty() ? core::Model::untrained(net, features, transfer, seed)
                                                    : core::Model::load(ap["init"].get());
+    if (const std::string backbone = ap["init_backbone"].get(); !backbone.empty()) {
+        if (!ap["init"].get().empty()) SPECDEN_ERROR("--init and --init-backbone exclude each other");
+        const core::Model from = core::Model::load(backbone);
+        if (!(from.features() == features))
+            SPECDEN_ERROR(backbone, ": takes ", from.features().to_string(), ", not ", features.to_string(),
+                          " (give --features to match)");
+        core::Weights w = initial.weights();
+        std::vector<std::string> copied, kept;
+        for (auto& [key, tensor] : w.tensors) {
+            const auto it = from.weights().tensors.find(key);
+            if (it != from.weights().tensors.end() && it->second.shape == tensor.shape) {
+                tensor.values = it->second.values;
+                copied.push_back(key);
+            } else {
+                kept.push_back(key);
+            }
+        }
+        if (copied.empty()) SPECDEN_ERROR(backbone, ": no layer has the shape of one of ", net.name, "'s");
+        w.metadata["provenance"] = "backbone of " + backbone + " (" + std::to_string(copied.size()) +
+                                   " tensors; " + OIIO::Strutil::join(kept, ", ") + " initialised as " + net.name + ")";
+        std::printf("specden-train: %zu tensors from %s; %s start as %s's own\n", copied.size(), backbone.c_str(),
+                    OIIO::Strutil::join(kept, ", ").c_str(), net.name.c_str());
+        initial = core::Model::from_weights(std::move(w));
+    }
     if (!ap["init"].get().empty() && !features_text.empty() && !(features == initial.features())) {
         std::printf("specden-train: %s takes %s; widened to %s\n", ap["init"].get().c_str(),
                     initial.features().to_string().c_str(), features.to_string().c_str());

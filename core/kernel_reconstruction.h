@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: Apache-2.0
+// The multi-scale kernel-predicting reconstruction of one image, built from the ops
+// of kernel_filter.h: what a kernel-predicting network's head means.
+//
+// The head's planes, at full resolution: for each scale s (0 = full, s = 1/2^s) the
+// k*k logits of its kernels, then for each s < scales - 1 the blend weight (a logit,
+// through a sigmoid) of scale s + 1 into scale s. Scale s filters the colour box-
+// downsampled s times with the logits box-downsampled s times (a coarse pixel's
+// kernel is the mean of its block's), and the scales are combined coarse to fine by
+// the scale compositor. Every step either averages the colour's own values with
+// positive weights that sum to one or is linear in the colour, and none mixes
+// channels: a grey colour comes out grey.
+#pragma once
+
+#include "kernel_filter.h"
+
+#include <vector>
+
+namespace specden::core::kernel {
+
+struct ReconstructionDesc {
+    int kernel_size = 5;
+    int scales = 1;
+    int height = 0, width = 0;
+    int channels = 3;  ///< of the colour filtered
+
+    int head_channels() const { return scales * kernel_size * kernel_size + scales - 1; }
+};
+
+/// What forward() keeps for backward(): per scale its colour, logits, softmax
+/// weights, filtered and combined images, and blend weights.
+struct ReconstructionState {
+    std::vector<PlaneShape> shapes;  ///< colour shape per scale
+    std::vector<std::vector<float>> color, logits, weights, filtered, combined, alpha;
+};
+
+/// `head`: head_channels() planes of height x width; `color`: `channels` planes;
+/// `out`: `channels` planes. `state` (may be null) keeps what backward() needs.
+void reconstruct(const ReconstructionDesc& d, const float* head, const float* color, float* out,
+                 ReconstructionState* state = nullptr);
+
+/// Writes the gradient of the head (head_channels() planes) from that of the
+/// output; the colour is a constant (the noisy input).
+void reconstruct_backward(const ReconstructionDesc& d, const ReconstructionState& state, const float* d_out,
+                          float* d_head);
+
+}  // namespace specden::core::kernel

@@ -1,0 +1,33 @@
+// SPDX-License-Identifier: Apache-2.0
+// The engine op of a kernel-predicting network's last step: the head's kernels
+// (kernel_reconstruction.h) applied to the colour of the network's input tensor.
+#pragma once
+
+#include "kernel_reconstruction.h"
+#include "op.h"
+
+namespace specden::core {
+
+struct KernelReconstructionDesc {
+    std::string name = "kernel_reconstruction";
+    TensorDesc head;   ///< the head's output: kernel logits and blend weights
+    TensorDesc input;  ///< the network's input; its first 3 channels are the colour
+    int kernel_size = 5, scales = 1;
+};
+
+/// Sources: {head, input}. Destination: the reconstructed colour, 3 channels padded
+/// to the channel block, in the network's (transfer-function) space.
+class KernelReconstruction : public Op {
+public:
+    explicit KernelReconstruction(const KernelReconstructionDesc& desc);
+
+    TensorDesc dst_desc() const override { return m_dst_desc; }
+    double flops() const override;
+    void execute(Engine& engine) override;
+
+private:
+    KernelReconstructionDesc m_desc;
+    TensorDesc m_dst_desc;
+};
+
+}  // namespace specden::core

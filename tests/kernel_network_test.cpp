@@ -1,0 +1,210 @@
+// SPDX-License-Identifier: Apache-2.0
+// Kernel-predicting networks: the multi-scale reconstruction's gradient, the
+// description, the engine against the trainer, seams, and grey in one pass.
+#include "core/error.h"
+#include "core/kernel_reconstruction.h"
+#include "core/train/train_network.h"
+#include "core/unet_filter.h"
+#include "test_util.h"
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+
+using namespace specden;
+
+namespace {
+
+core::UNetDesc tiny_kernel_unet(int kernel_size, int scales)
+{
+    core::UNetDesc d;
+    d.name = "tiny-kernel";
+    d.enc_channels = {8, 12, 16};
+    d.dec_channels = {12, 8, 8};
+    d.activation = core::Activation::LeakyReLU;
+    d.slope = 0.1f;
+    d.kernel_size = kernel_size;
+    d.kernel_scales = scales;
+    d.out_channels = d.kernel_head_channels();
+    return d;
+}
+
+/// An untrained kernel-predicting model whose head is not zero (the untrained head
+/// is, which would make every kernel a box and hide what the head does).
+core::Model random_kernel_model(int kernel_size, int scales, const core::Features& f, uint32_t seed)
+{
+    core::Weights w = core::Model::untrained(tiny_kernel_unet(kernel_size, scales), f, core::TransferKind::PU, seed)
+                          .weights();
+    core::WeightTensor& head = w.tensors.at("dec_conv0.weight");
+    head.values = test::random_values(head.values.size(), seed + 1, -0.3f, 0.3f);
+    core::WeightTensor& bias = w.tensors.at("dec_conv0.bias");
+    bias.values = test::random_values(bias.values.size(), seed + 2, -1.f, 1.f);
+    return core::Model::from_weights(std::move(w));
+}
+
+struct Images {
+    int width, height;
+    std::vector<float> color, albedo, normal, depth;
+    core::InputImages view()
+    {
+        core::InputImages in;
+        in.color = core::ImageView::packed(color.data(), width, height, 3);
+        in.albedo = core::ImageView::packed(albedo.data(), width, height, 3);
+        in.normal = core::ImageView::packed(normal.data(), width, height, 3);
+        in.depth = core::ImageView::packed(depth.data(), width, height, 1);
+        return in;
+    }
+};
+
+Images random_images(int width, int height, uint32_t seed)
+{
+    const size_t n = size_t(width) * height;
+    return {width, height, test::random_values(n * 3, seed, 0.f, 2.f), test::random_values(n * 3, seed + 1, 0.f, 1.f),
+            test::random_values(n * 3, seed + 2, -1.f, 1.f), test::random_values(n, seed + 3, 0.f, 10.f)};
+}
+
+std::vector<float> run(const core::Model& model, Images& im, core::FilterOptions o, core::FilterReport* report = nullptr)
+{
+    core::UNetFilter filter(model, o);
+    std::vector<float> out(size_t(im.width) * im.height * 3, -7.f);
+    const core::FilterReport r = filter.execute(im.view(), core::ImageView::packed(out.data(), im.width, im.height, 3));
+    if (report) *report = r;
+    return out;
+}
+
+core::FilterOptions fp32()
+{
+    core::FilterOptions o;
+    o.precision = core::Precision::FP32;
+    o.exposure = 1.f;
+    o.debug_guards = true;
+    return o;
+}
+
+}  // namespace
+
+TEST_CASE("kernel network: the multi-scale reconstruction's head gradient matches finite differences")
+{
+    const core::kernel::ReconstructionDesc d{3, 3, 11, 9, 3};
+    std::vector<float> head = test::random_values(size_t(d.head_channels()) * 99, 70, -1.5f, 1.5f);
+    const std::vector<float> color = test::random_values(3 * 99, 71, 0.f, 1.f);
+    const std::vector<float> g = test::random_values(3 * 99, 72);
+    std::vector<float> out(3 * 99);
+    auto loss = [&] {
+        core::kernel::reconstruct(d, head.data(), color.data(), out.data());
+        double s = 0;
+        for (size_t i = 0; i < out.size(); ++i) s += double(out[i]) * g[i];
+        return s;
+    };
+    core::kernel::ReconstructionState state;
+    core::kernel::reconstruct(d, head.data(), color.data(), out.data(), &state);
+    std::vector<float> d_head(head.size());
+    core::kernel::reconstruct_backward(d, state, g.data(), d_head.data());
+    const float eps = 1e-2f;
+    int checked = 0;
+    for (size_t i = 0; i < head.size(); i += 7, ++checked) {
+        const float keep = head[i];
+        head[i] = keep + eps;
+        const double up = loss();
+        head[i] = keep - eps;
+        const double down = loss();
+        head[i] = keep;
+        CAPTURE(i);
+        CHECK(d_head[i] == doctest::Approx((up - down) / (2 * eps)).epsilon(2e-2).scale(1.0));
+    }
+    CHECK(checked > 100);  // logits of every scale and the blend weights
+}
+
+TEST_CASE("kernel network: the description round-trips and a wrong head is refused")
+{
+    const core::UNetDesc d = core::UNetDesc::balanced_kernel();
+    CHECK(d.kernel_predicting());
+    CHECK(d.out_channels == 3 * 25 + 2);
+    const core::UNetDesc back = core::UNetDesc::from_json(d.to_json(), "test");
+    CHECK(back.kernel_size == 5);
+    CHECK(back.kernel_scales == 3);
+    CHECK(back.to_json() == d.to_json());
+    // Direct-prediction descriptions are written exactly as before: no kernel keys.
+    CHECK(core::UNetDesc::balanced().to_json().find("kernel") == std::string::npos);
+    core::UNetDesc wrong = d;
+    wrong.out_channels = 3;
+    CHECK_THROWS_WITH_AS(wrong.validate(), doctest::Contains("needs 77 output channels, not 3"), Error);
+    wrong = d;
+    wrong.kernel_size = 4;
+    CHECK_THROWS_WITH_AS(wrong.validate(), doctest::Contains("kernel size 4"), Error);
+}
+
+TEST_CASE("kernel network: the engine computes what the trainer's forward and reconstruction do")
+{
+    const core::Features f = core::Features::all();
+    const core::Model model = random_kernel_model(5, 3, f, 80);
+    Images im = random_images(32, 32, 81);
+    core::InputScale scale;
+    scale.exposure = 1.f;
+    scale.depth_scale = 1.f / *std::max_element(im.depth.begin(), im.depth.end());  // as the filter does
+    core::Engine engine;
+    core::train::TrainNetwork net(engine, model, 1, 32, 32);
+    net.set_input(0, im.view(), scale);
+    net.forward();
+    const core::UNetDesc& d = model.net();
+    const core::kernel::ReconstructionDesc rd{d.kernel_size, d.kernel_scales, 32, 32, 3};
+    std::vector<float> planar(3 * 32 * 32);
+    core::kernel::reconstruct(rd, net.output().data(), net.input_values(3).data(), planar.data());
+    // Network space (PU) to linear, as the output stage does.
+    const core::TransferFunction tf(model.transfer());
+    tf.inverse_n(planar.data(), int(planar.size()));
+
+    core::FilterOptions o = fp32();
+    o.exposure = 1.f;
+    const std::vector<float> out = run(model, im, o);
+    double diff = 0, magnitude = 0;
+    for (int p = 0; p < 32 * 32; ++p)
+        for (int c = 0; c < 3; ++c) {
+            diff = std::max(diff, double(std::fabs(out[size_t(p) * 3 + c] - planar[size_t(c) * 1024 + p])));
+            magnitude = std::max(magnitude, double(std::fabs(out[size_t(p) * 3 + c])));
+        }
+    CHECK(magnitude > 0.1);
+    CHECK(diff < 1e-4 * magnitude);
+}
+
+TEST_CASE("kernel network: tiled output equals untiled output, the coarsest kernels' reach included")
+{
+    const core::Model model = random_kernel_model(5, 3, core::Features::all(), 90);
+    Images im = random_images(150, 113, 91);
+    core::FilterReport whole_report, tiled_report;
+    const std::vector<float> whole = run(model, im, fp32(), &whole_report);
+    core::FilterOptions tiled = fp32();
+    tiled.tile_px = 64;
+    const std::vector<float> parts = run(model, im, tiled, &tiled_report);
+    REQUIRE(whole_report.tile_count == 1);
+    REQUIRE(tiled_report.tile_count > 4);
+    // The overlap covers the U-Net's receptive radius plus the coarsest kernels'.
+    CHECK(tiled_report.overlap_px >= core::kernel::support_radius_px(5, 3));
+    CHECK(reference::max_abs_diff(parts, whole) <= 1e-5);
+}
+
+TEST_CASE("kernel network: a grey input comes out exactly grey in one pass")
+{
+    const core::Model model = random_kernel_model(5, 3, core::Features::all(), 100);
+    Images im = random_images(40, 36, 101);
+    for (size_t p = 0; p < im.color.size(); p += 3) im.color[p + 1] = im.color[p + 2] = im.color[p];
+    for (size_t p = 0; p < im.albedo.size(); p += 3) im.albedo[p + 1] = im.albedo[p + 2] = im.albedo[p];
+    for (core::Precision precision : {core::Precision::FP32, core::Precision::Auto}) {
+        core::FilterOptions o = fp32();
+        o.precision = precision;
+        o.rotate_channels = true;  // asked for, and not needed: one pass
+        core::FilterReport report;
+        const std::vector<float> out = run(model, im, o, &report);
+        CHECK(report.passes == 1);
+        int coloured = 0;
+        for (size_t p = 0; p < out.size(); p += 3) coloured += out[p] != out[p + 1] || out[p] != out[p + 2];
+        CHECK(coloured == 0);
+    }
+    // A colour input does get colour: the filter is not a grey-maker.
+    Images colour = random_images(40, 36, 102);
+    const std::vector<float> out = run(model, colour, fp32());
+    int coloured = 0;
+    for (size_t p = 0; p < out.size(); p += 3) coloured += std::fabs(out[p] - out[p + 1]) > 1e-3f;
+    CHECK(coloured > 100);
+}
