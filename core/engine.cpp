@@ -7,6 +7,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
 
 namespace specden::core {
 
@@ -67,9 +71,67 @@ DataType Engine::resolve(Precision p) const
             SPECDEN_ERROR("precision bf16 was requested but this CPU (oneDNN ISA ", isa_name(),
                           ") has no native bf16; use fp32 or auto");
         return DataType::BF16;
-    case Precision::Auto: return m_native_bf16 ? DataType::BF16 : DataType::F32;
+    case Precision::Auto: return precision_probe().choice;
     }
     return DataType::F32;
+}
+
+namespace {
+
+/// Best-of-runs milliseconds of one convolution forward in `dt`.
+double time_conv_ms(const dnnl::engine& engine, dnnl::stream& stream, dnnl::memory::data_type dt, int block)
+{
+    using namespace dnnl;
+    const memory::dim n = 1, c = 64, hw = 96;
+    const auto tag = block == 16 ? memory::format_tag::nChw16c : memory::format_tag::nChw8c;
+    const memory::desc src({n, c, hw, hw}, dt, tag), dst({n, c, hw, hw}, dt, tag);
+    const memory::desc weights({c, c, 3, 3}, dt, memory::format_tag::any);
+    const memory::desc bias({c}, memory::data_type::f32, memory::format_tag::x);
+    const convolution_forward::desc d(prop_kind::forward_inference, algorithm::convolution_direct, src, weights,
+                                      bias, dst, {1, 1}, {1, 1}, {1, 1});
+    const convolution_forward::primitive_desc pd(d, engine);
+    const convolution_forward conv(pd);
+    memory s(pd.src_desc(), engine), w(pd.weights_desc(), engine), b(pd.bias_desc(), engine),
+        o(pd.dst_desc(), engine);
+    // Zeros are as fast as any values for these kernels, and need no conversion.
+    for (memory* m : {&s, &w, &b})
+        std::memset(m->get_data_handle(), 0, m->get_desc().get_size());
+    double best = 1e30;
+    for (int run = 0; run < 6; ++run) {
+        const auto t0 = std::chrono::steady_clock::now();
+        conv.execute(stream, {{DNNL_ARG_SRC, s}, {DNNL_ARG_WEIGHTS, w}, {DNNL_ARG_BIAS, b}, {DNNL_ARG_DST, o}});
+        stream.wait();
+        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        if (run > 0) best = std::min(best, ms);  // the first run warms caches and the JIT
+    }
+    return best;
+}
+
+}  // namespace
+
+const PrecisionProbe& Engine::precision_probe() const
+{
+    static PrecisionProbe probe;
+    static std::once_flag once;
+    std::call_once(once, [this] {
+        if (!m_native_bf16) return;
+        dnnl::stream stream(m_engine);
+        probe.fp32_ms = time_conv_ms(m_engine, stream, dnnl::memory::data_type::f32, m_block);
+        probe.bf16_ms = time_conv_ms(m_engine, stream, dnnl::memory::data_type::bf16, m_block);
+        probe.measured = true;
+        // bf16 rounds activations: worth it only where it is clearly faster.
+        probe.choice = probe.bf16_ms < 0.9 * probe.fp32_ms ? DataType::BF16 : DataType::F32;
+    });
+    return probe;
+}
+
+std::string PrecisionProbe::summary() const
+{
+    if (!measured) return "precision auto: fp32 (no native bf16 on this CPU)";
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "precision auto: %s (a 64-channel 3x3 conv on 96x96 took %.2f ms fp32, %.2f ms bf16)",
+                  name_of(choice), fp32_ms, bf16_ms);
+    return buf;
 }
 
 ThreadCountGuard::ThreadCountGuard(int nthreads) : m_previous(omp_get_max_threads())

@@ -10,9 +10,20 @@
 
 namespace specden::core {
 
-/// Auto picks bf16 where the CPU has native bf16 dot products (avx512_bf16 or AMX),
-/// so that oneDNN runs bf16 kernels with fp32 accumulation; FP32 always works.
+/// Auto picks bf16 where the CPU has native bf16 dot products (avx512_bf16 or AMX)
+/// and bf16 measured faster than fp32 here (see PrecisionProbe): some CPUs with bf16
+/// run oneDNN 2.6's bf16 kernels slower than its fp32 ones. FP32 always works.
 enum class Precision { Auto, FP32, BF16 };
+
+/// What Auto measured, once per process: the same small convolution (64 -> 64
+/// channels, 3x3, 96 x 96 px, the network's typical layer) timed in each precision,
+/// best of several runs on the threads of the first call.
+struct PrecisionProbe {
+    bool measured = false;  ///< false where the CPU has no bf16: fp32 without a probe
+    double fp32_ms = 0, bf16_ms = 0;
+    DataType choice = DataType::F32;
+    std::string summary() const;
+};
 
 const char* name_of(Precision p);
 /// Parses "auto", "fp32"/"f32", "bf16"; throws specden::Error naming the value.
@@ -31,8 +42,11 @@ public:
     /// oneDNN's name for the instruction set it dispatches to.
     std::string isa_name() const;
 
-    /// Resolves Auto; asking for BF16 on a CPU without it throws specden::Error.
+    /// Resolves Auto (by the process's PrecisionProbe); asking for BF16 on a CPU
+    /// without it throws specden::Error.
     DataType resolve(Precision p) const;
+    /// Runs the probe at its first call in the process, then returns its result.
+    const PrecisionProbe& precision_probe() const;
 
 private:
     dnnl::engine m_engine;

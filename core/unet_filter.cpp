@@ -63,6 +63,7 @@ std::string FilterReport::summary() const
       << " (overlap " << overlap_px << " px), arena " << (arena_bytes >> 20) << " MiB";
     if (demodulated) s << ", colour demodulated by the albedo";
     if (passes > 1) s << ", averaged over " << passes << " rotations of R, G, B";
+    if (!precision_probe.empty()) s << "\n  " << precision_probe;
     for (const std::string& k : kernels)
         s << "\n  " << k;
     return s.str();
@@ -124,6 +125,7 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
 
     FilterReport report;
     report.dtype = m_dtype;
+    if (m_options.precision == Precision::Auto) report.precision_probe = m_engine.precision_probe().summary();
     const Features& f = m_model.features();
     report.color_non_finite = count_non_finite(in.color);
     report.demodulated = m_model.demodulates();

@@ -40,6 +40,7 @@ struct FilterReport {
     float exposure = 1.f;
     bool demodulated = false;  ///< the network saw colour ÷ albedo
     int passes = 1;            ///< 3 with rotate_channels
+    std::string precision_probe;  ///< with Precision::Auto: what was measured and chosen
     int tile_width = 0, tile_height = 0, tile_count = 0, overlap_px = 0;
     size_t arena_bytes = 0;
     double flops = 0;           ///< logical FLOPs of all tiles (includes overlap)

@@ -247,3 +247,36 @@ TEST_CASE("precision: bf16 agrees with fp32 within its rounding")
     MESSAGE("bf16 vs fp32 normalised MSE: " << nmse);
     CHECK(nmse < 1e-3);
 }
+
+TEST_CASE("precision: auto takes what a measured convolution says is faster, once per process")
+{
+    core::Engine engine;
+    const core::PrecisionProbe& probe = engine.precision_probe();
+    if (!engine.has_native_bf16()) {
+        CHECK_FALSE(probe.measured);
+        CHECK(engine.resolve(core::Precision::Auto) == DataType::F32);
+        CHECK(probe.summary().find("no native bf16") != std::string::npos);
+        return;
+    }
+    REQUIRE(probe.measured);
+    CHECK(probe.fp32_ms > 0);
+    CHECK(probe.bf16_ms > 0);
+    // bf16 only where it is clearly (10%) faster.
+    CHECK((probe.choice == DataType::BF16) == (probe.bf16_ms < 0.9 * probe.fp32_ms));
+    CHECK(engine.resolve(core::Precision::Auto) == probe.choice);
+    // Measured once: a second engine gets the same figures.
+    core::Engine other;
+    CHECK(&other.precision_probe() == &probe);
+    CHECK(other.precision_probe().fp32_ms == probe.fp32_ms);
+    // --info shows the figures and the choice.
+    const core::Model model = core::Model::untrained(small_unet(2), core::Features::parse("color"),
+                                                     core::TransferKind::PU, 3);
+    core::FilterOptions o;
+    o.exposure = 1.f;
+    Scene s = random_scene(16, 16, 5);
+    core::FilterReport report;
+    run_filter(model, s, o, &report);
+    CHECK(report.dtype == probe.choice);
+    CHECK(report.summary().find("precision auto: " + std::string(core::name_of(probe.choice))) != std::string::npos);
+    CHECK(report.summary().find("ms fp32") != std::string::npos);
+}
