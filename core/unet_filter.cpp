@@ -4,6 +4,7 @@
 #include "demodulation.h"
 #include "error.h"
 
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <sstream>
@@ -119,6 +120,7 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
                                  const TileProgress& progress)
 {
     ThreadCountGuard threads(nthreads);
+    const auto start = std::chrono::steady_clock::now();
     const int width = in.color.width, height = in.color.height;
     if (out.width != width || out.height != height)
         SPECDEN_ERROR("output is ", out.width, "x", out.height, " but colour is ", width, "x", height);
@@ -153,11 +155,13 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
 
     const TilePlan tiles = plan(width, height);
     if (!m_network || m_net_width != tiles.tile_width || m_net_height != tiles.tile_height) {
+        const auto build_start = std::chrono::steady_clock::now();
         m_network.reset();  // free the old arena before allocating the new one
         m_network = build(tiles.tile_width, tiles.tile_height);
         m_network->finalize();
         m_net_width = tiles.tile_width;
         m_net_height = tiles.tile_height;
+        report.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
     }
     Network& net = *m_network;
 
@@ -231,6 +235,7 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     for (const auto& [kind, impls] : kinds)
         for (const auto& [impl, n] : impls)
             report.kernels.push_back(kind + ": " + impl + " (" + std::to_string(n) + ")");
+    report.run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return report;
 }
 

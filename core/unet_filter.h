@@ -41,6 +41,8 @@ struct FilterReport {
     bool demodulated = false;  ///< the network saw colour ÷ albedo
     int passes = 1;            ///< 3 with rotate_channels
     std::string precision_probe;  ///< with Precision::Auto: what was measured and chosen
+    double build_seconds = 0;  ///< building and allocating the network (0 when kept from the last run)
+    double run_seconds = 0;    ///< the whole execute(), build included
     int tile_width = 0, tile_height = 0, tile_count = 0, overlap_px = 0;
     size_t arena_bytes = 0;
     double flops = 0;           ///< logical FLOPs of all tiles (includes overlap)

@@ -3,6 +3,7 @@
 
 #include "core/error.h"
 
+#include <chrono>
 #include <vector>
 
 namespace specden::ocio {
@@ -135,11 +136,18 @@ PipelineReport Pipeline::run(Mode mode, const core::InputImages& in, const core:
         std::vector<float> luma(size_t(dst.width) * dst.height * 3);
         const auto luma_view = core::ImageView::packed(luma.data(), dst.width, dst.height, 3);
         r.mc = execute(m_mc, "mc", mode, in, luma_view, nthreads, progress);
+        const auto t0 = std::chrono::steady_clock::now();
         r.merge_fallbacks = merge_luma(m_yuv, dst, luma_view);
+        r.merge_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         break;
     }
-    case Mode::KeepLuma: r.merge_fallbacks = merge_luma(m_yuv, dst, in.color); break;
-    case Mode::ExternalLuma: r.merge_fallbacks = merge_luma(m_yuv, dst, external_luma); break;
+    case Mode::KeepLuma:
+    case Mode::ExternalLuma: {
+        const auto t0 = std::chrono::steady_clock::now();
+        r.merge_fallbacks = merge_luma(m_yuv, dst, mode == Mode::KeepLuma ? in.color : external_luma);
+        r.merge_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        break;
+    }
     default: break;
     }
     return r;

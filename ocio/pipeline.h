@@ -52,6 +52,7 @@ struct PipelineReport {
     std::string srd_choice;
     /// Pixels the merge gave the luminance source's colour (see merge_luma).
     size_t merge_fallbacks = 0;
+    double merge_seconds = 0;
     std::string summary() const;
 };
 

@@ -7,6 +7,7 @@
 
 #include <OpenImageIO/imagebufalgo.h>
 
+#include <chrono>
 #include <cmath>
 #include <mutex>
 #include <cstdlib>
@@ -93,14 +94,30 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
     }
     try {
         const ocio::Mode mode = m_impl->mode;
+        using clock = std::chrono::steady_clock;
+        auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+        auto t = clock::now();
         Prepared p = prepare_denoise(color, aux, m_impl->features, roi, mode == ocio::Mode::ExternalLuma,
                                      m_impl->pipeline->wants_variance() && ocio::needs_srd(mode));
         const int w = p.roi.width(), h = p.roi.height();
         std::vector<float> out(size_t(w) * h * 3);
+        const double input_seconds = since(t);
         ocio::PipelineReport r = m_impl->pipeline->run(
             mode, p.images(), core::ImageView::packed(out.data(), w, h, 3), p.luma_view(), nthreads, progress);
+        t = clock::now();
         OIIO::ImageBuf result = image_with_rgb(color, p, out, m_impl->opt.layer);
+        const double output_seconds = since(t);
         if (report) {
+            auto& stages = report->stage_seconds;
+            stages = {{"input", input_seconds}};
+            for (const auto& [name, f] : {std::pair{"srd", &r.srd}, std::pair{"mc", &r.mc},
+                                          std::pair{"single", &r.single}, std::pair{"fast", &r.fast}})
+                if (*f) {
+                    stages.emplace_back(name, (*f)->run_seconds);
+                    stages.emplace_back(std::string(name) + " build", (*f)->build_seconds);
+                }
+            if (r.merge_seconds > 0) stages.emplace_back("merge", r.merge_seconds);
+            stages.emplace_back("output", output_seconds);
             std::string s = std::string("mode ") + ocio::name_of(mode);
             for (const std::string& c : p.chosen)
                 s += "\n" + c;

@@ -123,6 +123,24 @@ TEST_CASE("denoise: mode single runs the all-in-one network alone")
     REQUIRE_MESSAGE(!b.has_error(), b.geterror());
     CHECK(OIIO::ImageBufAlgo::compare(a, b, 0, 0).maxerror == 0.0);  // same weights
 
+    // The report times every stage, in order; a second frame of the same size
+    // reuses the network, so its build costs nothing.
+    Denoiser denoiser(single);
+    Report report;
+    OIIO::ImageBuf out;
+    REQUIRE(denoiser.run(out, src, {}, {}, 0, &report));
+    std::vector<std::string> stages;
+    for (const auto& [stage, seconds] : report.stage_seconds) {
+        stages.push_back(stage);
+        CHECK(seconds >= 0);
+    }
+    CHECK(stages == std::vector<std::string>{"input", "single", "single build", "output"});
+    CHECK(report.stage_seconds[1].second > 0);
+    CHECK(report.stage_seconds[2].second > 0);
+    CHECK(report.stage_seconds[1].second >= report.stage_seconds[2].second);  // the run includes its build
+    REQUIRE(denoiser.run(out, src, {}, {}, 0, &report));
+    CHECK(report.stage_seconds[2].second == 0);
+
     single.single_model = "missing-aio.safetensors";
     OIIO::ImageBuf dst;
     CHECK_FALSE(denoise(dst, src, {}, single));

@@ -11,8 +11,8 @@
 #include <OpenImageIO/strutil.h>
 #include <OpenImageIO/sysutil.h>
 
-#include <chrono>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -46,6 +46,7 @@ struct State {
     std::vector<std::string> inputs;  // canonical paths of files read
     Aux aux;
     int threads = 0;
+    double read_seconds = 0;  // reading images since the last --denoise, for --info
     int max_memory_mb = 1024;
     int tile = 0;
     bool info = false, inplace = false;
@@ -105,9 +106,11 @@ OIIO::ImageBuf read_image(State& s, const std::string& path)
         std::fclose(f);
     else
         SPECDEN_ERROR(path, ": cannot open: ", std::strerror(errno));
+    const auto start = std::chrono::steady_clock::now();
     OIIO::ImageBuf buf(path);
     if (!buf.read(0, 0, true, OIIO::TypeDesc::FLOAT))
         SPECDEN_ERROR(path, ": cannot read: ", buf.geterror());
+    s.read_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::error_code ec;
     s.inputs.push_back(fs::weakly_canonical(path, ec).string());
     return buf;
@@ -140,6 +143,7 @@ void write_image(State& s, const std::vector<std::string>& args, const Modifiers
         (target.parent_path() / ("." + target.filename().string() + ".tmp" +
                                  std::to_string(::getpid()) + target.extension().string()))
             .string();
+    const auto write_start = std::chrono::steady_clock::now();
     if (!img.write(tmp)) {
         std::remove(tmp.c_str());
         SPECDEN_ERROR(path, ": cannot write: ", img.geterror());
@@ -149,7 +153,11 @@ void write_image(State& s, const std::vector<std::string>& args, const Modifiers
         std::remove(tmp.c_str());
         SPECDEN_ERROR(path, ": cannot rename temporary file into place: ", ec.message());
     }
-    std::printf("specden: wrote %s\n", path.c_str());
+    if (s.info)
+        std::printf("specden: wrote %s (write %.3f s)\n", path.c_str(),
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count());
+    else
+        std::printf("specden: wrote %s\n", path.c_str());
 }
 
 void denoise_command(State& s, const std::vector<std::string>&, const Modifiers& m)
@@ -199,7 +207,9 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     key += std::to_string(s.max_memory_mb) + ":" + std::to_string(s.tile);
     Session& session = *s.session;
     std::unique_ptr<Denoiser>& denoiser = session.denoisers[key];
+    double load_seconds = 0;
     if (!denoiser) {
+        const auto load_start = std::chrono::steady_clock::now();
         // Progress per tile on a terminal only; logs and pipes stay quiet.
         if (isatty(2))
             opt.progress = [&session](const char* net, int done, int total) {
@@ -209,6 +219,7 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
             };
         denoiser = std::make_unique<Denoiser>(opt);
         ++session.stats.denoisers_loaded;
+        load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - load_start).count();
     }
     Report report;
     OIIO::ImageBuf out;
@@ -219,9 +230,14 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     }
     if (!ok)
         SPECDEN_ERROR("--denoise: ", out.geterror());
-    if (s.info)
-        std::printf("%s\n", report.summary.c_str());
-    else if (report.non_finite > 0 || !report.model_trained) {
+    if (s.info) {
+        // Where a frame's time goes: reading, loading the models, each stage of the run.
+        std::string times = OIIO::Strutil::fmt::format("times: read {:.3f} s, model load {:.3f} s", s.read_seconds,
+                                                       load_seconds);
+        for (const auto& [stage, seconds] : report.stage_seconds)
+            times += OIIO::Strutil::fmt::format(", {} {:.3f} s", stage, seconds);
+        std::printf("%s\n%s\n", report.summary.c_str(), times.c_str());
+    } else if (report.non_finite > 0 || !report.model_trained) {
         // Say what was replaced or untrained even when quiet: nothing is silent.
         for (const auto& line : OIIO::Strutil::splits(report.summary, "\n"))
             if (OIIO::Strutil::starts_with(line, "warning:"))
@@ -229,6 +245,7 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
         if (!report.model_trained)
             std::fprintf(stderr, "specden: warning: the model's weights are untrained\n");
     }
+    s.read_seconds = 0;
     // Keep the file's own pixel type (often half) unless -o:datatype says otherwise.
     out.set_write_format(color.nativespec().format);
     s.aux = {};

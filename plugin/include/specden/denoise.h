@@ -101,6 +101,10 @@ struct Report {
     std::string summary;
     long long non_finite = 0;
     bool model_trained = false;
+    /// Seconds of each stage of the run, in order: "input" (channel discovery and
+    /// packing), each network ("single", "srd", "mc", "fast"; of which "... build" was
+    /// building it for this size), "merge", "output" (the result image).
+    std::vector<std::pair<std::string, double>> stage_seconds;
 };
 
 /// Denoises `color` (with `aux`) into `dst`. Returns false with the error on `dst`.
