@@ -287,7 +287,7 @@ const std::vector<Command>& commands()
           {"variancech", "names", "discovered", "per-sample variance channels, e.g. Variance.R,Variance.G,Variance.B"},
           {"spp", "N", "samplesPerPixel", "samples per pixel, which turn variance into the pixel's noise"},
           {"symmetric", "0|1", "1 (0 in mode fast)", "average the colour network over the rotations of R, G, B: grey stays exactly grey (3x its cost)"},
-          {"varmodel", "path|none", "models/srd_var.safetensors if shipped", "SRd weights used when the render has variance"}},
+          {"varmodel", "path|none", "none (no variance model ships)", "SRd weights trained with the variance feature, used for renders that have variance"}},
          denoise_command},
         {"-o", 1, "FILE", "Write the top image (temporary file, then rename)", true,
          {{"datatype", "type", "input's", "pixel type: half, float, ..."},

@@ -41,7 +41,7 @@ int run_eval(const std::vector<std::string>& args)
     ap.arg("--format FMT").help("md, csv or json").defaultval("md");
     ap.arg("-o FILE").dest("output").help("Write the table to FILE instead of stdout").defaultval("");
     ap.arg("--model FILE").help("SRd weights (default: shipped srd)").defaultval("");
-    ap.arg("--variance-model FILE").dest("variance_model").help("SRd weights for renders with variance (default: models/srd_var.safetensors if present; none: never)").defaultval("");
+    ap.arg("--variance-model FILE").dest("variance_model").help("SRd weights trained with variance, for renders that have it (none ships)").defaultval("");
     ap.arg("--symmetric 0|1").help("Average the colour networks over the rotations of R, G, B (see --denoise:symmetric; default as there)").defaultval("auto");
     ap.arg("--mc-model FILE").dest("mc_model").help("Secondary denoiser weights (default: shipped mc)").defaultval("");
     ap.arg("--fast-model FILE").dest("fast_model").help("Preview network weights: adds its row (default: models/fast.safetensors if present)").defaultval("");
