@@ -8,32 +8,66 @@
 
 namespace specden::ocio {
 
-const char* name_of(Mode m)
+namespace {
+
+/// The networks a pipeline may hold.
+enum class Net { SRd, MC, Single, Fast };
+
+/// Where a mode's luminance comes from: the colour network's own, or a merge with
+/// a second network's, the noisy input's, or an image made elsewhere.
+enum class Luma { Own, SecondNetwork, Input, External };
+
+/// A mode is a recipe: the network whose colour is the output, and where its
+/// luminance comes from. A new mode is a row here, not a branch in run().
+struct Recipe {
+    Mode mode;
+    const char* name;
+    Net colour;
+    Luma luma;
+    Net luma_network = Net::MC;  ///< with Luma::SecondNetwork
+};
+
+constexpr Recipe recipes[] = {
+    {Mode::Single, "single", Net::Single, Luma::Own},
+    {Mode::Merged, "merged", Net::SRd, Luma::SecondNetwork, Net::MC},
+    {Mode::Fast, "fast", Net::Fast, Luma::Own},
+    {Mode::SRd, "srd", Net::SRd, Luma::Own},
+    {Mode::MC, "mc", Net::MC, Luma::Own},
+    {Mode::KeepLuma, "keep-luma", Net::SRd, Luma::Input},
+    {Mode::ExternalLuma, "external-luma", Net::SRd, Luma::External},
+};
+
+const Recipe& recipe(Mode m)
 {
-    switch (m) {
-    case Mode::SRd: return "srd";
-    case Mode::MC: return "mc";
-    case Mode::Merged: return "merged";
-    case Mode::KeepLuma: return "keep-luma";
-    case Mode::ExternalLuma: return "external-luma";
-    case Mode::Single: return "single";
-    case Mode::Fast: return "fast";
-    }
-    return "?";
+    for (const Recipe& r : recipes)
+        if (r.mode == m) return r;
+    SPECDEN_ERROR("mode ", int(m), " has no recipe");
 }
+
+bool uses(Mode m, Net n)
+{
+    const Recipe& r = recipe(m);
+    return r.colour == n || (r.luma == Luma::SecondNetwork && r.luma_network == n);
+}
+
+}  // namespace
+
+const char* name_of(Mode m) { return recipe(m).name; }
 
 Mode parse_mode(const std::string& text)
 {
-    for (Mode m : {Mode::SRd, Mode::MC, Mode::Merged, Mode::KeepLuma, Mode::ExternalLuma, Mode::Single, Mode::Fast})
-        if (text == name_of(m))
-            return m;
-    SPECDEN_ERROR("unknown mode \"", text, "\" (expected srd, mc, merged, keep-luma, external-luma, single or fast)");
+    std::string names;
+    for (const Recipe& r : recipes) {
+        if (text == r.name) return r.mode;
+        names += std::string(names.empty() ? "" : ", ") + r.name;
+    }
+    SPECDEN_ERROR("unknown mode \"", text, "\" (expected one of ", names, ")");
 }
 
-bool needs_srd(Mode m) { return m != Mode::MC && m != Mode::Single && m != Mode::Fast; }
-bool needs_mc(Mode m) { return m == Mode::MC || m == Mode::Merged; }
-bool needs_single(Mode m) { return m == Mode::Single; }
-bool needs_fast(Mode m) { return m == Mode::Fast; }
+bool needs_srd(Mode m) { return uses(m, Net::SRd); }
+bool needs_mc(Mode m) { return uses(m, Net::MC); }
+bool needs_single(Mode m) { return uses(m, Net::Single); }
+bool needs_fast(Mode m) { return uses(m, Net::Fast); }
 
 std::string PipelineReport::summary() const
 {
@@ -113,43 +147,36 @@ std::unique_ptr<core::UNetFilter>& Pipeline::srd_for(const core::InputImages& in
 PipelineReport Pipeline::run(Mode mode, const core::InputImages& in, const core::ImageView& dst,
                              const core::ImageView& external_luma, int nthreads, const Progress& progress)
 {
+    const Recipe& rc = recipe(mode);
     PipelineReport r;
-    // mc's colour is the output only in mode mc; in a merge only its luminance is.
-    if (m_mc) m_mc->set_rotate_channels(m_symmetric && mode == Mode::MC);
-    if (mode == Mode::MC) {
-        r.mc = execute(m_mc, "mc", mode, in, dst, nthreads, progress);
-        return r;
+    if (rc.luma == Luma::External && external_luma.empty())
+        SPECDEN_ERROR("mode ", rc.name, " needs a luminance image");
+    // Runs network n into `to`, its report in its slot. SRd is the plain or the
+    // variance model, whichever fits the input.
+    auto run_network = [&](Net n, const core::ImageView& to) {
+        switch (n) {
+        case Net::SRd: r.srd = execute(srd_for(in, r.srd_choice), "srd", mode, in, to, nthreads, progress); break;
+        case Net::MC: r.mc = execute(m_mc, "mc", mode, in, to, nthreads, progress); break;
+        case Net::Single: r.single = execute(m_single, "single", mode, in, to, nthreads, progress); break;
+        case Net::Fast: r.fast = execute(m_fast, "fast", mode, in, to, nthreads, progress); break;
+        }
+    };
+    // mc's colour is the output only where it is the colour network; in a merge only
+    // its luminance is, and that needs no symmetry.
+    if (m_mc) m_mc->set_rotate_channels(m_symmetric && rc.colour == Net::MC);
+    run_network(rc.colour, dst);
+    if (rc.luma == Luma::Own) return r;
+
+    std::vector<float> luma;
+    core::ImageView luma_view = rc.luma == Luma::Input ? in.color : external_luma;
+    if (rc.luma == Luma::SecondNetwork) {
+        luma.resize(size_t(dst.width) * dst.height * 3);
+        luma_view = core::ImageView::packed(luma.data(), dst.width, dst.height, 3);
+        run_network(rc.luma_network, luma_view);
     }
-    if (mode == Mode::Single) {
-        r.single = execute(m_single, "single", mode, in, dst, nthreads, progress);
-        return r;
-    }
-    if (mode == Mode::Fast) {
-        r.fast = execute(m_fast, "fast", mode, in, dst, nthreads, progress);
-        return r;
-    }
-    if (mode == Mode::ExternalLuma && external_luma.empty())
-        SPECDEN_ERROR("mode external-luma needs a luminance image");
-    r.srd = execute(srd_for(in, r.srd_choice), "srd", mode, in, dst, nthreads, progress);
-    switch (mode) {
-    case Mode::Merged: {
-        std::vector<float> luma(size_t(dst.width) * dst.height * 3);
-        const auto luma_view = core::ImageView::packed(luma.data(), dst.width, dst.height, 3);
-        r.mc = execute(m_mc, "mc", mode, in, luma_view, nthreads, progress);
-        const auto t0 = std::chrono::steady_clock::now();
-        r.merge_fallbacks = merge_luma(m_yuv, dst, luma_view);
-        r.merge_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        break;
-    }
-    case Mode::KeepLuma:
-    case Mode::ExternalLuma: {
-        const auto t0 = std::chrono::steady_clock::now();
-        r.merge_fallbacks = merge_luma(m_yuv, dst, mode == Mode::KeepLuma ? in.color : external_luma);
-        r.merge_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        break;
-    }
-    default: break;
-    }
+    const auto t0 = std::chrono::steady_clock::now();
+    r.merge_fallbacks = merge_luma(m_yuv, dst, luma_view);
+    r.merge_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;
 }
 
