@@ -410,7 +410,7 @@ std::string format_eval(const std::vector<EvalGroup>& groups, const std::string&
         for (const EvalGroup& g : groups)
             for (const MetricRow& r : g.mean) {
                 const MetricRow::Truth& t = r.truth;
-                out += g.label + "," + std::to_string(g.images) + "," + r.section + ",\"" + r.name +
+                out += "\"" + g.label + "\"," + std::to_string(g.images) + "," + r.section + ",\"" + r.name +
                        "\"," + number(r.mse, 4) + "," + number(r.psnr, 4) + "," + number(r.ssim, 5) +
                        "," + number(r.luma_mse, 4) + "," + number(r.chroma_mse, 4) + "," +
                        number(r.rel_mse, 5) + "," + number(r.detail_energy, 4) + "," +

@@ -337,6 +337,9 @@ TEST_CASE("eval: two independent references estimate the error against the truth
     CHECK(share == doctest::Approx(1.0 - rows[0].truth.mse / rows[0].mse).epsilon(1e-3));
     const std::string csv = format_eval(groups, "csv");
     CHECK(csv.find(",truth_mse,") != std::string::npos);
+    // A per-scene label has a comma in it: quoted, it stays one field.
+    const std::string per_scene = format_eval({{"scene_1012, 16 spp", 1, mean}}, "csv");
+    CHECK(per_scene.find("\n\"scene_1012, 16 spp\",1,") != std::string::npos);
 
     // References of unequal spp (or size) cannot be corrected this way: an error names both.
     std::vector<float> half(32 * 32 * 3, 0.1f);
