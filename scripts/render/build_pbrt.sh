@@ -8,14 +8,35 @@
 # SRC is a pbrt-v4 checkout at commit 5f7a606 with its submodules:
 #   git clone --recursive https://github.com/mmp/pbrt-v4 SRC && git -C SRC checkout 5f7a606 &&
 #   git -C SRC submodule update --init --recursive
-# Needs (Debian 12): cmake g++ libopenexr-dev zlib1g-dev libx11-dev libxrandr-dev
-# libxinerama-dev libxcursor-dev libxi-dev libgl-dev (glfw is built even without the GUI).
-# Prints the path of the pbrt binary.
+# Installs what it needs from Debian 12 when missing (as root, or with sudo where there is one):
+# cmake g++ make libopenexr-dev zlib1g-dev libx11-dev libxrandr-dev libxinerama-dev
+# libxcursor-dev libxi-dev libgl-dev (glfw is built even without the GUI).
+# Prints the path of the pbrt binary. check_pbrt_build.sh then proves it renders the dataset's bits.
 set -euo pipefail
 src=$1 build=$2
 here=$(cd "$(dirname "$0")" && pwd)
 
-if ! grep -q albedoLambda "$src/src/pbrt/film.h"; then
+pkgs=(cmake g++ make libopenexr-dev zlib1g-dev libx11-dev libxrandr-dev libxinerama-dev libxcursor-dev
+      libxi-dev libgl-dev)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  sudo=""
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo > /dev/null || { echo "build_pbrt.sh: needs ${missing[*]}; install them as root" >&2; exit 1; }
+    sudo=sudo
+  fi
+  $sudo apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q "${missing[@]}"
+fi
+
+# The patch copies the wavelengths before GetBSDF in the path and volpath integrators (a
+# dispersive BSDF terminates the secondary ones) and converts the albedo with that copy. A tree
+# with an older version of it applied is reset to pbrt's own files first.
+if ! grep -q lambdaAtHit "$src/src/pbrt/cpu/integrators.cpp"; then
+  git -C "$src" checkout -- src/pbrt/film.cpp src/pbrt/film.h src/pbrt/cpu/integrators.cpp
   git -C "$src" apply "$here/pbrt-albedo-first-hit.patch"
 fi
 
