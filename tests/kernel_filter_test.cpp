@@ -9,7 +9,6 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
-#include <functional>
 
 using namespace specden;
 using namespace specden::core::kernel;
@@ -21,24 +20,6 @@ double dot(const std::vector<float>& a, const std::vector<float>& b)
     double s = 0;
     for (size_t i = 0; i < a.size(); ++i) s += double(a[i]) * b[i];
     return s;
-}
-
-/// Checks `analytic` (the gradient of sum(f(x) * g) with respect to x) against central
-/// differences at every `stride`-th element of x.
-void check_gradient(std::vector<float>& x, const std::vector<float>& analytic,
-                    const std::function<double()>& loss, size_t stride = 1)
-{
-    const float eps = 1e-2f;
-    for (size_t i = 0; i < x.size(); i += stride) {
-        const float keep = x[i];
-        x[i] = keep + eps;
-        const double up = loss();
-        x[i] = keep - eps;
-        const double down = loss();
-        x[i] = keep;
-        CAPTURE(i);
-        CHECK(analytic[i] == doctest::Approx((up - down) / (2 * eps)).epsilon(2e-2).scale(1.0));
-    }
 }
 
 }  // namespace
@@ -105,8 +86,8 @@ TEST_CASE("kernel filter: gradients of logits and image match finite differences
         apply(logits.data(), k, image.data(), s, out.data(), weights.data());
         std::vector<float> d_logits(logits.size()), d_image(image.size(), 0.f);
         apply_backward(weights.data(), k, image.data(), s, g.data(), d_logits.data(), d_image.data());
-        check_gradient(logits, d_logits, loss, 3);
-        check_gradient(image, d_image, loss);
+        test::check_gradient(logits, d_logits, loss, 3);
+        test::check_gradient(image, d_image, loss);
         // Without an image gradient, the logits' is the same.
         std::vector<float> d_logits_only(logits.size());
         apply_backward(weights.data(), k, image.data(), s, g.data(), d_logits_only.data(), nullptr);
@@ -164,9 +145,9 @@ TEST_CASE("kernel filter: the scale compositor blends coarse low frequencies in,
     std::vector<float> d_fine(s.size(), 0.f), d_coarse(half.size(), 0.f), d_alpha(s.plane(), 0.f);
     combine_scales_backward(fine.data(), coarse.data(), alpha.data(), s, g.data(), d_fine.data(),
                             d_coarse.data(), d_alpha.data());
-    check_gradient(fine, d_fine, loss);
-    check_gradient(coarse, d_coarse, loss);
-    check_gradient(alpha, d_alpha, loss);
+    test::check_gradient(fine, d_fine, loss);
+    test::check_gradient(coarse, d_coarse, loss);
+    test::check_gradient(alpha, d_alpha, loss);
 }
 
 TEST_CASE("kernel filter: a two-scale reconstruction of an aligned crop with the support radius as margin is seam-free")

@@ -43,32 +43,11 @@ core::Model random_kernel_model(int kernel_size, int scales, const core::Feature
     return core::Model::from_weights(std::move(w));
 }
 
-struct Images {
-    int width, height;
-    std::vector<float> color, albedo, normal, depth;
-    core::InputImages view()
-    {
-        core::InputImages in;
-        in.color = core::ImageView::packed(color.data(), width, height, 3);
-        in.albedo = core::ImageView::packed(albedo.data(), width, height, 3);
-        in.normal = core::ImageView::packed(normal.data(), width, height, 3);
-        in.depth = core::ImageView::packed(depth.data(), width, height, 1);
-        return in;
-    }
-};
-
-Images random_images(int width, int height, uint32_t seed)
-{
-    const size_t n = size_t(width) * height;
-    return {width, height, test::random_values(n * 3, seed, 0.f, 2.f), test::random_values(n * 3, seed + 1, 0.f, 1.f),
-            test::random_values(n * 3, seed + 2, -1.f, 1.f), test::random_values(n, seed + 3, 0.f, 10.f)};
-}
-
-std::vector<float> run(const core::Model& model, Images& im, core::FilterOptions o, core::FilterReport* report = nullptr)
+std::vector<float> run(const core::Model& model, test::RandomImages& im, core::FilterOptions o, core::FilterReport* report = nullptr)
 {
     core::UNetFilter filter(model, o);
     std::vector<float> out(size_t(im.width) * im.height * 3, -7.f);
-    const core::FilterReport r = filter.execute(im.view(), core::ImageView::packed(out.data(), im.width, im.height, 3));
+    const core::FilterReport r = filter.execute(im.views(), core::ImageView::packed(out.data(), im.width, im.height, 3));
     if (report) *report = r;
     return out;
 }
@@ -101,19 +80,8 @@ TEST_CASE("kernel network: the multi-scale reconstruction's head gradient matche
     core::kernel::reconstruct(d, head.data(), color.data(), out.data(), &state);
     std::vector<float> d_head(head.size());
     core::kernel::reconstruct_backward(d, state, g.data(), d_head.data());
-    const float eps = 1e-2f;
-    int checked = 0;
-    for (size_t i = 0; i < head.size(); i += 7, ++checked) {
-        const float keep = head[i];
-        head[i] = keep + eps;
-        const double up = loss();
-        head[i] = keep - eps;
-        const double down = loss();
-        head[i] = keep;
-        CAPTURE(i);
-        CHECK(d_head[i] == doctest::Approx((up - down) / (2 * eps)).epsilon(2e-2).scale(1.0));
-    }
-    CHECK(checked > 100);  // logits of every scale and the blend weights
+    // Every 7th: logits of every scale and the blend weights (the last planes).
+    test::check_gradient(head, d_head, loss, 7);
 }
 
 TEST_CASE("kernel network: the description round-trips and a wrong head is refused")
@@ -139,13 +107,13 @@ TEST_CASE("kernel network: the engine computes what the trainer's forward and re
 {
     const core::Features f = core::Features::all();
     const core::Model model = random_kernel_model(5, 3, f, 80);
-    Images im = random_images(32, 32, 81);
+    test::RandomImages im(32, 32, 10.f);
     core::InputScale scale;
     scale.exposure = 1.f;
     scale.depth_scale = 1.f / *std::max_element(im.depth.begin(), im.depth.end());  // as the filter does
     core::Engine engine;
     core::train::TrainNetwork net(engine, model, 1, 32, 32);
-    net.set_input(0, im.view(), scale);
+    net.set_input(0, im.views(), scale);
     net.forward();
     const core::UNetDesc& d = model.net();
     const core::kernel::ReconstructionDesc rd{d.kernel_size, d.kernel_scales, 32, 32, 3};
@@ -171,7 +139,7 @@ TEST_CASE("kernel network: the engine computes what the trainer's forward and re
 TEST_CASE("kernel network: tiled output equals untiled output, the coarsest kernels' reach included")
 {
     const core::Model model = random_kernel_model(5, 3, core::Features::all(), 90);
-    Images im = random_images(150, 113, 91);
+    test::RandomImages im(150, 113, 10.f);
     core::FilterReport whole_report, tiled_report;
     const std::vector<float> whole = run(model, im, fp32(), &whole_report);
     core::FilterOptions tiled = fp32();
@@ -187,7 +155,7 @@ TEST_CASE("kernel network: tiled output equals untiled output, the coarsest kern
 TEST_CASE("kernel network: a grey input comes out exactly grey in one pass")
 {
     const core::Model model = random_kernel_model(5, 3, core::Features::all(), 100);
-    Images im = random_images(40, 36, 101);
+    test::RandomImages im(40, 36, 10.f);
     for (size_t p = 0; p < im.color.size(); p += 3) im.color[p + 1] = im.color[p + 2] = im.color[p];
     for (size_t p = 0; p < im.albedo.size(); p += 3) im.albedo[p + 1] = im.albedo[p + 2] = im.albedo[p];
     for (core::Precision precision : {core::Precision::FP32, core::Precision::Auto}) {
@@ -202,7 +170,7 @@ TEST_CASE("kernel network: a grey input comes out exactly grey in one pass")
         CHECK(coloured == 0);
     }
     // A colour input does get colour: the filter is not a grey-maker.
-    Images colour = random_images(40, 36, 102);
+    test::RandomImages colour(40, 36, 10.f);
     const std::vector<float> out = run(model, colour, fp32());
     int coloured = 0;
     for (size_t p = 0; p < out.size(); p += 3) coloured += std::fabs(out[p] - out[p + 1]) > 1e-3f;

@@ -7,8 +7,11 @@
 #include "core/tensor_desc.h"
 #include "reference/naive.h"
 
+#include <doctest/doctest.h>
+
 #include <cstdint>
 #include <cstdlib>
+#include <functional>
 #include <memory>
 #include <random>
 #include <vector>
@@ -114,5 +117,23 @@ struct RandomImages {
         return in;
     }
 };
+
+/// Checks `analytic`, the gradient of `loss` with respect to `x`, against central
+/// differences at every `stride`-th element of x (relative 2%, or 0.02 absolute).
+inline void check_gradient(std::vector<float>& x, const std::vector<float>& analytic,
+                           const std::function<double()>& loss, size_t stride = 1)
+{
+    const float eps = 1e-2f;
+    for (size_t i = 0; i < x.size(); i += stride) {
+        const float keep = x[i];
+        x[i] = keep + eps;
+        const double up = loss();
+        x[i] = keep - eps;
+        const double down = loss();
+        x[i] = keep;
+        CAPTURE(i);
+        CHECK(analytic[i] == doctest::Approx((up - down) / (2 * eps)).epsilon(2e-2).scale(1.0));
+    }
+}
 
 }  // namespace specden::test
