@@ -58,20 +58,21 @@ void reconstruct(const ReconstructionDesc& d, const float* head, const float* co
     const size_t plane = full.plane();
     st.shapes.assign(size_t(S), full);
     st.color.assign(size_t(S), {});
-    st.logits.assign(size_t(S), {});
     st.weights.assign(size_t(S), {});
     st.filtered.assign(size_t(S), {});
     st.combined.assign(size_t(S), {});
     st.alpha.assign(size_t(S), {});
     for (int s = 0; s < S; ++s) {
-        PlaneShape logit_shape;
-        st.logits[size_t(s)] = downsampled(head + size_t(s) * taps * plane, taps, full, s, &logit_shape);
+        // The full-resolution logits are the head's own planes: no copy of them.
+        const float* scale_head = head + size_t(s) * taps * plane;
+        std::vector<float> coarse_logits;
+        if (s > 0) coarse_logits = downsampled(scale_head, taps, full, s, nullptr);
         st.color[size_t(s)] = downsampled(color, d.channels, full, s, &st.shapes[size_t(s)]);
         const PlaneShape& sh = st.shapes[size_t(s)];
         st.weights[size_t(s)].resize(size_t(taps) * sh.plane());
         st.filtered[size_t(s)].resize(sh.size());
-        apply(st.logits[size_t(s)].data(), k, st.color[size_t(s)].data(), sh, st.filtered[size_t(s)].data(),
-              st.weights[size_t(s)].data());
+        apply(s > 0 ? coarse_logits.data() : scale_head, k, st.color[size_t(s)].data(), sh,
+              st.filtered[size_t(s)].data(), st.weights[size_t(s)].data());
         if (s < S - 1) {
             std::vector<float> a = downsampled(head + (size_t(S) * taps + s) * plane, 1, full, s, nullptr);
             for (float& v : a) v = sigmoid(v);

@@ -27,11 +27,11 @@ struct ReconstructionDesc {
     int head_channels() const { return scales * kernel_size * kernel_size + scales - 1; }
 };
 
-/// What forward() keeps for backward(): per scale its colour, logits, softmax
-/// weights, filtered and combined images, and blend weights.
+/// What forward() keeps for backward(): per scale its colour, softmax weights,
+/// filtered and combined images, and blend weights (the logits are not needed).
 struct ReconstructionState {
     std::vector<PlaneShape> shapes;  ///< colour shape per scale
-    std::vector<std::vector<float>> color, logits, weights, filtered, combined, alpha;
+    std::vector<std::vector<float>> color, weights, filtered, combined, alpha;
 };
 
 /// `head`: head_channels() planes of height x width; `color`: `channels` planes;

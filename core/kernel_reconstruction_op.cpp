@@ -31,8 +31,10 @@ double KernelReconstruction::flops() const
 
 void KernelReconstruction::execute(Engine&)
 {
-    // The reconstruction works on planar floats: unpack, filter, pack. It is a few
-    // percent of the network's time, so the copies do not matter.
+    // The reconstruction works on planar floats: unpack, filter, pack. These copies of
+    // the 77-channel head are a large part of a kernel network's cost (2.4x the
+    // default's time per 720p frame); a reconstruction reading the blocked head in
+    // place would remove them.
     const kernel::ReconstructionDesc rd{m_desc.kernel_size, m_desc.scales, m_desc.head.height, m_desc.head.width, 3};
     const std::vector<float> head = unpack_planar(m_srcs.at(0).desc, rd.head_channels(), m_srcs.at(0).data);
     const std::vector<float> color = unpack_planar(m_srcs.at(1).desc, 3, m_srcs.at(1).data);

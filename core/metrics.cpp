@@ -109,6 +109,11 @@ double relative_mse(const ImageView& x, const ImageView& reference, float exposu
     return sum / (double(x.width) * x.height * 3);
 }
 
+double chroma_mse(const std::vector<float>& yuv, const std::vector<float>& yuv_ref)
+{
+    return 0.5 * (channel_mse(yuv, yuv_ref, 3, 1) + channel_mse(yuv, yuv_ref, 3, 2));
+}
+
 std::vector<float> gaussian_blur(const std::vector<float>& img, int w, int h, int channels, double sigma)
 {
     SPECDEN_CHECK(img.size() == size_t(w) * h * channels && sigma > 0);
@@ -141,8 +146,7 @@ std::vector<float> gaussian_blur(const std::vector<float>& img, int w, int h, in
 
 double colour_shift(const std::vector<float>& yuv, const std::vector<float>& yuv_ref, int w, int h, double sigma)
 {
-    const std::vector<float> a = gaussian_blur(yuv, w, h, 3, sigma), b = gaussian_blur(yuv_ref, w, h, 3, sigma);
-    return 0.5 * (channel_mse(a, b, 3, 1) + channel_mse(a, b, 3, 2));
+    return chroma_mse(gaussian_blur(yuv, w, h, 3, sigma), gaussian_blur(yuv_ref, w, h, 3, sigma));
 }
 
 namespace {

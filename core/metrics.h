@@ -29,6 +29,9 @@ double relative_mse(const ImageView& x, const ImageView& reference, float exposu
 /// Mean squared difference of channel `c` only, of packed images of `channels`.
 double channel_mse(const std::vector<float>& a, const std::vector<float>& b, int channels, int c);
 
+/// Chrominance MSE of packed Y, U, V images: the mean of the U and V channels' MSE.
+double chroma_mse(const std::vector<float>& yuv, const std::vector<float>& yuv_ref);
+
 /// Separable Gaussian blur of every channel of a packed image, edges clamped
 /// (radius ceil(3 sigma)).
 std::vector<float> gaussian_blur(const std::vector<float>& img, int width, int height, int channels,

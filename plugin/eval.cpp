@@ -57,7 +57,7 @@ struct Reference {
         }
         noise_mse = core::mse(display, display_b) / 4;
         noise_luma = core::channel_mse(yuv, yuv_b, 3, 0) / 4;
-        noise_chroma = 0.5 * (core::channel_mse(yuv, yuv_b, 3, 1) + core::channel_mse(yuv, yuv_b, 3, 2)) / 4;
+        noise_chroma = core::chroma_mse(yuv, yuv_b) / 4;
         noise_shift = core::colour_shift(yuv, yuv_b, w, h) / 4;
     }
 
@@ -85,7 +85,7 @@ MetricRow measure(const std::string& section, const std::string& name, std::vect
     r.ssim = core::ssim(a, ref.display, w, h, 3);
     r.rel_mse = core::relative_mse(img, ImageView::packed(ref.linear->data(), w, h, 3), ref.exposure);
     r.luma_mse = core::channel_mse(yuv, ref.yuv, 3, 0);
-    r.chroma_mse = 0.5 * (core::channel_mse(yuv, ref.yuv, 3, 1) + core::channel_mse(yuv, ref.yuv, 3, 2));
+    r.chroma_mse = core::chroma_mse(yuv, ref.yuv);
     r.colour_shift = core::colour_shift(yuv, ref.yuv, w, h);
     const core::DetailScores detail = core::detail_scores(yuv, ref.yuv, w, h, 3, 0);
     r.detail_energy = detail.energy_ratio;
@@ -101,8 +101,7 @@ MetricRow measure(const std::string& section, const std::string& name, std::vect
     constexpr double psnr_cap = 60.0;
     t.psnr = std::min(psnr_cap, core::psnr_from_mse(std::max(t.mse, 0.0)));
     t.luma_mse = core::channel_mse(yuv, ref.mean_yuv, 3, 0) - ref.noise_luma;
-    t.chroma_mse = 0.5 * (core::channel_mse(yuv, ref.mean_yuv, 3, 1) + core::channel_mse(yuv, ref.mean_yuv, 3, 2)) -
-                   ref.noise_chroma;
+    t.chroma_mse = core::chroma_mse(yuv, ref.mean_yuv) - ref.noise_chroma;
     t.colour_shift = core::colour_shift(yuv, ref.mean_yuv, w, h) - ref.noise_shift;
     const core::DetailScores truth_detail = core::detail_scores_two_refs(yuv, ref.yuv, ref.yuv_b, w, h, 3, 0);
     t.detail_energy = truth_detail.energy_ratio;

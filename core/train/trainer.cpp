@@ -116,7 +116,7 @@ StepResult Trainer::step()
                 target[(size_t(n) * 3 + ch) * plane + p] = t[p * 3 + ch];
     }
     m_net->forward();
-    std::vector<float> out = m_net->output();
+    const std::vector<float> out = m_net->output();
     StepResult r;
     r.step = m_step;
     const UNetDesc& net = m_initial.net();
