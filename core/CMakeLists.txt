@@ -7,6 +7,7 @@ add_library(specden_core STATIC
   demodulation.cpp
   engine.cpp
   features.cpp
+  filter_set.cpp
   image_stats.cpp
   input_process.cpp
   json_fields.cpp

@@ -91,27 +91,31 @@ Model Model::untrained(const UNetDesc& net, const Features& features, TransferKi
 Model Model::with_features(const Features& features) const
 {
     const Features& f = m_features;
-    if ((f.albedo && !features.albedo) || (f.normal && !features.normal) || (f.depth && !features.depth) ||
-        (f.variance && !features.variance))
-        SPECDEN_ERROR(source(), ": features ", features.to_string(), " drop some of the model's own (",
-                      f.to_string(), ")");
-    // Where each old input channel goes among the new ones (both in feature order).
+    if (!features.color) SPECDEN_ERROR(source(), ": features ", features.to_string(), " lack colour");
+    if (m_demodulates && !features.albedo)
+        SPECDEN_ERROR(source(), ": demodulates by the albedo, so its features keep albedo (not ",
+                      features.to_string(), ")");
+    // Where each old input channel goes among the new ones (both in feature order),
+    // -1 where its feature is dropped; and which new channels are new.
     std::vector<int> moved;
     int at = 0;
     const bool old_has[] = {f.color, f.albedo, f.normal, f.depth, f.variance};
     const bool new_has[] = {features.color, features.albedo, features.normal, features.depth, features.variance};
     const int width[] = {3, 3, 3, 1, 3};
     for (int k = 0; k < 5; ++k) {
-        if (old_has[k])
-            for (int c = 0; c < width[k]; ++c) moved.push_back(at + c);
+        for (int c = 0; c < width[k]; ++c) {
+            if (old_has[k]) moved.push_back(new_has[k] ? at + c : -1);
+        }
         if (new_has[k]) at += width[k];
     }
     const int old_in = f.channels(), new_in = features.channels();
     Weights w = m_weights;
-    const auto old_layers = m_net.conv_layers(old_in), new_layers = m_net.conv_layers(new_in);
+    // The layers that read the input are those whose width follows the input's.
+    const auto old_layers = m_net.conv_layers(old_in), new_layers = m_net.conv_layers(new_in),
+               wider = m_net.conv_layers(old_in + 1);
     for (size_t l = 0; l < old_layers.size(); ++l) {
+        if (wider[l].in_channels == old_layers[l].in_channels) continue;
         const int a = old_layers[l].in_channels, b = new_layers[l].in_channels;
-        if (a == b) continue;
         // The input comes last in a layer's concatenation (after the decoder's).
         const int prefix = a - old_in;
         const int out = old_layers[l].out_channels;
@@ -119,14 +123,22 @@ Model Model::with_features(const Features& features) const
         std::vector<float> v(size_t(out) * b * 9, 0.f);
         for (int o = 0; o < out; ++o)
             for (int i = 0; i < a; ++i) {
-                const int j = i < prefix ? i : prefix + moved[size_t(i - prefix)];
-                std::copy_n(&t.values[(size_t(o) * a + i) * 9], 9, &v[(size_t(o) * b + j) * 9]);
+                const int j = i < prefix ? i : moved[size_t(i - prefix)] < 0 ? -1 : prefix + moved[size_t(i - prefix)];
+                if (j >= 0) std::copy_n(&t.values[(size_t(o) * a + i) * 9], 9, &v[(size_t(o) * b + j) * 9]);
             }
         t = WeightTensor{{out, b, 3, 3}, std::move(v)};
     }
+    std::string dropped, added;
+    const char* names[] = {"color", "albedo", "normal", "depth", "variance"};
+    for (int k = 0; k < 5; ++k) {
+        if (old_has[k] && !new_has[k]) dropped += std::string(dropped.empty() ? "" : ",") + names[k];
+        if (!old_has[k] && new_has[k]) added += std::string(added.empty() ? "" : ",") + names[k];
+    }
     w.metadata["features"] = features.to_string();
-    w.metadata["provenance"] = w.metadata["provenance"] + "; then widened to features " + features.to_string() +
-                               " (new inputs weighted 0)";
+    std::string change = "; then given features " + features.to_string();
+    if (!added.empty()) change += " (" + added + " new, weighted 0)";
+    if (!dropped.empty()) change += " (" + dropped + " dropped with their weights)";
+    w.metadata["provenance"] = w.metadata["provenance"] + change;
     return from_weights(std::move(w));
 }
 

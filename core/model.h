@@ -28,9 +28,10 @@ public:
     /// He-initialised weights (fixed seed, so reproducible), marked untrained.
     static Model untrained(const UNetDesc& net, const Features& features, TransferKind transfer,
                            uint32_t seed);
-    /// This model taking `features`, a superset of its own: the layers that read the
-    /// input get zero weights for the new channels, so the result computes exactly
-    /// what this model does until training gives the new features weight.
+    /// This model taking `features`: the layers that read the input get zero weights
+    /// for new channels, so a wider model computes exactly what this one does until
+    /// training gives the new features weight; a dropped feature's weights go with
+    /// it, a start for training a network for renders that lack that AOV.
     Model with_features(const Features& features) const;
 
     const UNetDesc& net() const { return m_net; }

@@ -72,7 +72,7 @@ bool needs_fast(Mode m) { return uses(m, Net::Fast); }
 std::string PipelineReport::summary() const
 {
     std::string s;
-    if (!srd_choice.empty()) s += "srd weights: " + srd_choice + "\n";
+    for (const auto& [name, why] : choices) s += name + " weights: " + why + "\n";
     if (srd) s += "srd: " + srd->summary();
     if (mc) s += (s.empty() ? "" : "\n") + std::string("mc: ") + mc->summary();
     if (single) s += (s.empty() ? "" : "\n") + std::string("single: ") + single->summary();
@@ -89,59 +89,56 @@ Pipeline::Pipeline(PipelineModels models, const PipelineOptions& options)
 {
     core::FilterOptions colour = options.filter;
     colour.rotate_channels = options.symmetric;
-    if (models.srd) m_srd = std::make_unique<core::UNetFilter>(std::move(*models.srd), colour);
-    if (models.mc) m_mc = std::make_unique<core::UNetFilter>(std::move(*models.mc), options.filter);
-    if (models.single) m_single = std::make_unique<core::UNetFilter>(std::move(*models.single), colour);
-    if (models.srd_variance)
-        m_srd_variance = std::make_unique<core::UNetFilter>(std::move(*models.srd_variance), colour);
     core::FilterOptions preview = options.filter;
     preview.rotate_channels = options.symmetric_fast;
-    if (models.fast) m_fast = std::make_unique<core::UNetFilter>(std::move(*models.fast), preview);
+    m_srd = core::FilterSet(std::move(models.srd), colour);
+    m_mc = core::FilterSet(std::move(models.mc), options.filter);
+    m_single = core::FilterSet(std::move(models.single), colour);
+    m_fast = core::FilterSet(std::move(models.fast), preview);
 }
 
-core::Features Pipeline::features() const
+std::vector<const core::UNetFilter*> Pipeline::filters() const
 {
-    core::Features f{true, false, false, false};
-    for (const core::UNetFilter* filter : {srd(), mc(), single(), fast(), srd_variance()})
-        if (filter) {
-            const core::Features m = filter->model().images_needed();
-            f.albedo |= m.albedo;
-            f.normal |= m.normal;
-            f.depth |= m.depth;
-            // Only the variance model's variance is optional (see srd_for).
-            f.variance |= m.variance && filter != srd_variance();
-        }
+    std::vector<const core::UNetFilter*> all;
+    for (const core::FilterSet* set : {&m_srd, &m_mc, &m_single, &m_fast})
+        for (const auto& f : set->filters()) all.push_back(f.get());
+    return all;
+}
+
+core::Features Pipeline::required_features() const
+{
+    core::Features f{true, false, false, false, false};
+    for (const core::FilterSet* set : {&m_srd, &m_mc, &m_single, &m_fast}) {
+        const core::Features n = set->required();
+        f = {true, f.albedo || n.albedo, f.normal || n.normal, f.depth || n.depth, f.variance || n.variance};
+    }
     return f;
 }
 
-core::UNetFilter& Pipeline::require(std::unique_ptr<core::UNetFilter>& f, const char* what,
-                                    Mode mode)
+core::Features Pipeline::wanted_features() const
 {
-    if (!f)
-        SPECDEN_ERROR("mode ", name_of(mode), " needs the ", what, " model, which was not loaded");
-    return *f;
-}
-
-core::FilterReport Pipeline::execute(std::unique_ptr<core::UNetFilter>& f, const char* name, Mode mode,
-                                     const core::InputImages& in, const core::ImageView& dst, int nthreads,
-                                     const Progress& progress)
-{
-    const Progress& report = progress ? progress : m_progress;
-    core::TileProgress tiles;
-    if (report)
-        tiles = [&report, name](int done, int total) { return report(name, done, total); };
-    return require(f, name, mode).execute(in, dst, nthreads, tiles);
-}
-
-std::unique_ptr<core::UNetFilter>& Pipeline::srd_for(const core::InputImages& in, std::string& why)
-{
-    if (!m_srd_variance) return m_srd;
-    if (!in.variance.empty() || !m_srd) {
-        why = m_srd_variance->model().source() + " (the render has variance, which this model takes)";
-        return m_srd_variance;
+    core::Features f{true, false, false, false, false};
+    for (const core::FilterSet* set : {&m_srd, &m_mc, &m_single, &m_fast}) {
+        const core::Features n = set->wanted();
+        f = {true, f.albedo || n.albedo, f.normal || n.normal, f.depth || n.depth, f.variance || n.variance};
     }
-    why = m_srd->model().source() + " (the render has no variance channels, so the model without them)";
-    return m_srd;
+    return f;
+}
+
+core::FilterReport Pipeline::execute(core::FilterSet& set, const char* name, Mode mode, const core::InputImages& in,
+                                     const core::ImageView& dst, int nthreads, const Progress& progress,
+                                     PipelineReport& report)
+{
+    if (set.empty()) SPECDEN_ERROR("mode ", name_of(mode), " needs the ", name, " model, which was not loaded");
+    const core::FilterSet::Choice choice = set.choose(core::features_present(in));
+    if (set.filters().size() > 1) report.choices.emplace_back(name, choice.why);
+    const core::Features& m = choice.missing;
+    report.missing = {false, report.missing.albedo || m.albedo, report.missing.normal || m.normal,
+                      report.missing.depth || m.depth, report.missing.variance || m.variance};
+    const Progress& tell = progress ? progress : m_progress;
+    core::TileProgress tiles;
+    if (tell) tiles = [&tell, name](int done, int total) { return tell(name, done, total); };
+    return choice.filter->execute(in, dst, nthreads, tiles);
 }
 
 PipelineReport Pipeline::run(Mode mode, const core::InputImages& in, const core::ImageView& dst,
@@ -151,19 +148,19 @@ PipelineReport Pipeline::run(Mode mode, const core::InputImages& in, const core:
     PipelineReport r;
     if (rc.luma == Luma::External && external_luma.empty())
         SPECDEN_ERROR("mode ", rc.name, " needs a luminance image");
-    // Runs network n into `to`, its report in its slot. SRd is the plain or the
-    // variance model, whichever fits the input.
+    // Runs network n into `to`, its report in its slot; each network runs the
+    // model that fits the input's AOVs.
     auto run_network = [&](Net n, const core::ImageView& to) {
         switch (n) {
-        case Net::SRd: r.srd = execute(srd_for(in, r.srd_choice), "srd", mode, in, to, nthreads, progress); break;
-        case Net::MC: r.mc = execute(m_mc, "mc", mode, in, to, nthreads, progress); break;
-        case Net::Single: r.single = execute(m_single, "single", mode, in, to, nthreads, progress); break;
-        case Net::Fast: r.fast = execute(m_fast, "fast", mode, in, to, nthreads, progress); break;
+        case Net::SRd: r.srd = execute(m_srd, "srd", mode, in, to, nthreads, progress, r); break;
+        case Net::MC: r.mc = execute(m_mc, "mc", mode, in, to, nthreads, progress, r); break;
+        case Net::Single: r.single = execute(m_single, "single", mode, in, to, nthreads, progress, r); break;
+        case Net::Fast: r.fast = execute(m_fast, "fast", mode, in, to, nthreads, progress, r); break;
         }
     };
     // mc's colour is the output only where it is the colour network; in a merge only
     // its luminance is, and that needs no symmetry.
-    if (m_mc) m_mc->set_rotate_channels(m_symmetric && rc.colour == Net::MC);
+    m_mc.set_rotate_channels(m_symmetric && rc.colour == Net::MC);
     run_network(rc.colour, dst);
     if (rc.luma == Luma::Own) return r;
 
@@ -184,10 +181,10 @@ PipelineReport Pipeline::run_networks(const core::InputImages& in, const core::I
                                       const core::ImageView& mc_dst, int nthreads)
 {
     PipelineReport r;
-    r.srd = execute(srd_for(in, r.srd_choice), "srd", Mode::SRd, in, srd_dst, nthreads, {});
+    r.srd = execute(m_srd, "srd", Mode::SRd, in, srd_dst, nthreads, {}, r);
     // As in the merge, whose row evaluation builds from this: mc plain.
-    if (m_mc) m_mc->set_rotate_channels(false);
-    r.mc = execute(m_mc, "mc", Mode::MC, in, mc_dst, nthreads, {});
+    m_mc.set_rotate_channels(false);
+    r.mc = execute(m_mc, "mc", Mode::MC, in, mc_dst, nthreads, {}, r);
     return r;
 }
 

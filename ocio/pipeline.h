@@ -3,7 +3,7 @@
 // restores luminance, and their chrominance and luminance are merged in YUV.
 #pragma once
 
-#include "core/unet_filter.h"
+#include "core/filter_set.h"
 #include "ocio/merge.h"
 
 #include <memory>
@@ -48,19 +48,21 @@ struct PipelineOptions {
 
 struct PipelineReport {
     std::optional<core::FilterReport> srd, mc, single, fast;
-    /// Which SRd weights ran and why (the variance model or the plain one).
-    std::string srd_choice;
+    /// Which weights each network ran and why, where it has several (per feature set).
+    std::vector<std::pair<std::string, std::string>> choices;
+    /// The AOVs a richer model of a network that ran would have taken (empty: none).
+    core::Features missing{false, false, false, false, false};
     /// Pixels the merge gave the luminance source's colour (see merge_luma).
     size_t merge_fallbacks = 0;
     double merge_seconds = 0;
     std::string summary() const;
 };
 
-/// The networks of a pipeline; each may be absent when no mode that needs it runs.
+/// The networks of a pipeline; each may be empty when no mode that needs it runs.
+/// Each may hold weights for several sets of inputs (colour only, + albedo, ...,
+/// + variance): every frame runs the one that takes the most of what it has.
 struct PipelineModels {
-    std::optional<core::Model> srd, mc, single, fast;
-    /// SRd for inputs that carry the variance feature; `srd` serves the others.
-    std::optional<core::Model> srd_variance;
+    std::vector<core::Model> srd, mc, single, fast;
 };
 
 class Pipeline {
@@ -78,32 +80,31 @@ public:
 
     const YuvTransform& yuv() const { return m_yuv; }
     const ColorConfig& config() const { return m_config; }
-    const core::UNetFilter* srd() const { return m_srd.get(); }
-    const core::UNetFilter* mc() const { return m_mc.get(); }
-    const core::UNetFilter* single() const { return m_single.get(); }
-    const core::UNetFilter* fast() const { return m_fast.get(); }
-    const core::UNetFilter* srd_variance() const { return m_srd_variance.get(); }
-    /// True when a variance model is loaded: hosts then pass the variance if they have it.
-    bool wants_variance() const { return m_srd_variance != nullptr; }
-    /// What the loaded networks need between them (colour always); the variance
-    /// model's variance is optional and not in it.
-    core::Features features() const;
+    /// Each network's richest model (null when not loaded): the one a full render runs.
+    const core::UNetFilter* srd() const { return m_srd.richest(); }
+    const core::UNetFilter* mc() const { return m_mc.richest(); }
+    const core::UNetFilter* single() const { return m_single.richest(); }
+    const core::UNetFilter* fast() const { return m_fast.richest(); }
+    /// Each network's models, richest first.
+    const core::FilterSet& single_models() const { return m_single; }
+    /// Every loaded model, for reports.
+    std::vector<const core::UNetFilter*> filters() const;
+    /// What an input must carry for every loaded network to run (colour at least),
+    /// and what some loaded model reads, worth finding where the render has it.
+    core::Features required_features() const;
+    core::Features wanted_features() const;
 
 private:
-    core::UNetFilter& require(std::unique_ptr<core::UNetFilter>& f, const char* what, Mode mode);
-    /// The SRd for this input: the variance model where it has variance.
-    std::unique_ptr<core::UNetFilter>& srd_for(const core::InputImages& in, std::string& why);
-
-    /// Runs one network with `progress` told its name.
-    core::FilterReport execute(std::unique_ptr<core::UNetFilter>& f, const char* name, Mode mode,
-                               const core::InputImages& in, const core::ImageView& dst, int nthreads,
-                               const Progress& progress);
+    /// Runs one network, the model that fits the input, with `progress` told its name.
+    core::FilterReport execute(core::FilterSet& set, const char* name, Mode mode, const core::InputImages& in,
+                               const core::ImageView& dst, int nthreads, const Progress& progress,
+                               PipelineReport& report);
 
     Progress m_progress;
     bool m_symmetric = false;
     ColorConfig m_config;
     YuvTransform m_yuv;
-    std::unique_ptr<core::UNetFilter> m_srd, m_mc, m_single, m_fast, m_srd_variance;
+    core::FilterSet m_srd, m_mc, m_single, m_fast;
 };
 
 }  // namespace specden::ocio

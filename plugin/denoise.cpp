@@ -45,7 +45,7 @@ struct Denoiser::Impl {
     Options opt;
     ocio::Mode mode = ocio::Mode::Merged;
     std::unique_ptr<ocio::Pipeline> pipeline;
-    core::Features features;  // union of what the loaded models take
+    core::Features required, wanted;  // what every loaded network needs; what some model reads
     std::string error;
     std::mutex running;  // one run at a time: the networks' arenas are reused
 };
@@ -56,7 +56,8 @@ Denoiser::Denoiser(const Options& opt) : m_impl(std::make_unique<Impl>())
     try {
         m_impl->mode = ocio::parse_mode(opt.mode);
         m_impl->pipeline = load_pipeline(opt, networks_for(opt.mode));
-        m_impl->features = m_impl->pipeline->features();
+        m_impl->required = m_impl->pipeline->required_features();
+        m_impl->wanted = m_impl->pipeline->wanted_features();
     } catch (const std::exception& e) {
         m_impl->error = e.what();
     }
@@ -69,14 +70,21 @@ Denoiser& Denoiser::operator=(Denoiser&&) noexcept = default;
 bool Denoiser::ok() const { return m_impl->pipeline != nullptr; }
 const std::string& Denoiser::error() const { return m_impl->error; }
 
-std::vector<std::string> Denoiser::inputs() const
+namespace {
+
+std::vector<std::string> aov_names(const core::Features& f)
 {
     std::vector<std::string> names;
-    if (m_impl->features.albedo) names.emplace_back("albedo");
-    if (m_impl->features.normal) names.emplace_back("normal");
-    if (m_impl->features.depth) names.emplace_back("depth");
+    if (f.albedo) names.emplace_back("albedo");
+    if (f.normal) names.emplace_back("normal");
+    if (f.depth) names.emplace_back("depth");
     return names;
 }
+
+}  // namespace
+
+std::vector<std::string> Denoiser::inputs() const { return aov_names(m_impl->wanted); }
+std::vector<std::string> Denoiser::required_inputs() const { return aov_names(m_impl->required); }
 
 bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& aux, OIIO::ROI roi,
                    int nthreads, Report* report)
@@ -97,8 +105,8 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         using clock = std::chrono::steady_clock;
         auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
         auto t = clock::now();
-        Prepared p = prepare_denoise(color, aux, m_impl->features, roi, mode == ocio::Mode::ExternalLuma,
-                                     m_impl->pipeline->wants_variance() && ocio::needs_srd(mode));
+        Prepared p = prepare_denoise(color, aux, m_impl->required, roi, mode == ocio::Mode::ExternalLuma,
+                                     m_impl->wanted);
         const int w = p.roi.width(), h = p.roi.height();
         std::vector<float> out(size_t(w) * h * 3);
         const double input_seconds = since(t);
@@ -122,14 +130,11 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
             for (const std::string& c : p.chosen)
                 s += "\n" + c;
             bool trained = true;
-            for (const core::UNetFilter* f :
-                 {m_impl->pipeline->srd(), m_impl->pipeline->mc(), m_impl->pipeline->single(),
-                  m_impl->pipeline->fast(), m_impl->pipeline->srd_variance()})
-                if (f) {
-                    s += "\n" + f->model().source() + ": network " + f->model().net().name +
-                         (f->model().trained() ? "" : " (UNTRAINED weights)");
-                    trained &= f->model().trained();
-                }
+            for (const core::UNetFilter* f : m_impl->pipeline->filters()) {
+                s += "\n" + f->model().source() + ": network " + f->model().net().name +
+                     (f->model().trained() ? "" : " (UNTRAINED weights)");
+                trained &= f->model().trained();
+            }
             s += "\n" + r.summary();
             // Every network reads the same colour, so count the inputs once.
             const core::FilterReport& first = r.srd ? *r.srd : r.single ? *r.single : r.fast ? *r.fast : r.mc.value();
@@ -141,6 +146,11 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
             report->summary = s;
             report->non_finite = first.non_finite_total();
             report->model_trained = trained;
+            report->missing_inputs.clear();
+            const core::Features& m = r.missing;
+            for (const auto& [on, name] : {std::pair{m.albedo, "albedo"}, std::pair{m.normal, "normal"},
+                                           std::pair{m.depth, "depth"}, std::pair{m.variance, "variance"}})
+                if (on) report->missing_inputs.emplace_back(name);
         }
         dst = std::move(result);
         return true;

@@ -155,7 +155,7 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
                                 const OIIO::ImageBuf& ref, const Aux& aux, int nthreads,
                                 const OIIO::ImageBuf* ref_b)
 {
-    Prepared p = prepare_denoise(noisy, aux, pipeline.features(), {}, false, pipeline.wants_variance());
+    Prepared p = prepare_denoise(noisy, aux, pipeline.required_features(), {}, false, pipeline.wanted_features());
     Prepared r = prepare_denoise(ref, {}, core::Features{}, p.roi);
     // Pixels only: a reference may hold fewer channels (colour alone) than the render.
     auto same_window = [](const OIIO::ROI& x, const OIIO::ROI& y) {
@@ -189,6 +189,22 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
         single.resize(srd.size());
         pipeline.run(ocio::Mode::Single, p.images(), ImageView::packed(single.data(), w, h, 3), {}, nthreads);
     }
+    // The default network's models for renders with fewer AOVs, each on the input
+    // cut down to what it takes: the cost of a missing AOV, row by row.
+    std::vector<std::pair<std::string, std::vector<float>>> reduced;
+    const auto& single_models = pipeline.single_models().filters();
+    for (size_t i = 1; i < single_models.size(); ++i) {
+        const core::Features f = single_models[i]->model().images_needed();
+        core::InputImages cut = p.images();
+        if (!f.albedo) cut.albedo = {};
+        if (!f.normal) cut.normal = {};
+        if (!f.depth) cut.depth = {};
+        if (!f.variance) cut.variance = {};
+        std::vector<float> out(srd.size());
+        pipeline.run(ocio::Mode::Single, cut, ImageView::packed(out.data(), w, h, 3), {}, nthreads);
+        const std::string aovs = OIIO::Strutil::replace(core::aov_list(f), ", ", " + ", true);
+        reduced.emplace_back("all-in-one, colour" + (aovs.empty() ? std::string(" only") : " + " + aovs), std::move(out));
+    }
     std::vector<float> fast;
     if (pipeline.fast()) {
         fast.resize(srd.size());
@@ -214,6 +230,7 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
                                 row("a", "merged", merged)};
     if (!single.empty())
         rows.push_back(row("a", "all-in-one", single));
+    for (auto& [name, img] : reduced) rows.push_back(row("a", name.c_str(), img));
     if (!fast.empty())
         rows.push_back(row("a", "fast preview", fast));
     for (MetricRow r : {row("b", "GT.color + SRd.L", gt_color_srd_l),

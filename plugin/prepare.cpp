@@ -88,6 +88,10 @@ std::vector<int> find_in_parts(const OIIO::ImageBuf& color, AovKind kind, const 
     return {};
 }
 
+/// The default network (models/aio) for renders without some AOVs, by the
+/// features they take; loaded beside aio, each frame runs the richest that fits.
+constexpr const char* single_feature_set_models[] = {"aio_color_albedo_normal", "aio_color_albedo", "aio_color"};
+
 core::Model load_model(const std::string& path, const char* shipped)
 {
     return core::Model::load(path.empty() ? shipped_model_path(shipped) : path);
@@ -114,7 +118,7 @@ core::ImageView Prepared::luma_view()
 }
 
 Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core::Features& features,
-                         OIIO::ROI roi, bool want_luma, bool variance_if_present)
+                         OIIO::ROI roi, bool want_luma, const core::Features& if_present)
 {
     const std::string color_name = image_name(color, "colour image");
     force_read(color, color_name);
@@ -182,10 +186,23 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
         return idx;
     };
     p.color_channels = find(AovKind::Color, OIIO::ImageBuf(), aux.color_channels, p.color);
-    if (features.albedo) find(AovKind::Albedo, aux.albedo, aux.albedo_channels, p.albedo);
-    if (features.normal) find(AovKind::Normal, aux.normal, aux.normal_channels, p.normal);
-    if (features.depth) find(AovKind::Depth, aux.depth, aux.depth_channels, p.depth);
-    if (features.variance || variance_if_present) {
+    // An AOV that only some model reads is looked for, and its absence is no error,
+    // unless the caller named its image or channels: then it was meant to be there.
+    auto optional = [](bool needed, const OIIO::ImageBuf& given, const std::string& names) {
+        return !needed && !given.initialized() && names.empty();
+    };
+    if (features.albedo || if_present.albedo)
+        find(AovKind::Albedo, aux.albedo, aux.albedo_channels, p.albedo,
+             optional(features.albedo, aux.albedo, aux.albedo_channels));
+    if (features.normal || if_present.normal)
+        find(AovKind::Normal, aux.normal, aux.normal_channels, p.normal,
+             optional(features.normal, aux.normal, aux.normal_channels));
+    if (features.depth || if_present.depth)
+        find(AovKind::Depth, aux.depth, aux.depth_channels, p.depth,
+             optional(features.depth, aux.depth, aux.depth_channels));
+    if (features.variance || if_present.variance) {
+        // Optional wherever no model needs it, even when named: hosts pass it to
+        // every mode alike.
         const bool found = !find(AovKind::Variance, aux.variance, aux.variance_channels, p.variance,
                                  !features.variance)
                                 .empty();
@@ -277,21 +294,27 @@ std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, NetworksWanted
     po.symmetric_fast = opt.symmetric > 0;
     ocio::PipelineModels models;
     if (wanted.srd) {
-        models.srd = load_model(opt.model, "srd");
+        models.srd.push_back(load_model(opt.model, "srd"));
         // The variance model: named, or the shipped one where the plain one is too.
         std::string variance = opt.variance_model;
         if (variance.empty() && opt.model.empty() && std::ifstream(shipped_model_path("srd_var")))
             variance = shipped_model_path("srd_var");
         if (!variance.empty() && variance != "none") {
-            models.srd_variance = core::Model::load(variance);
-            if (!models.srd_variance->features().variance)
+            models.srd.push_back(core::Model::load(variance));
+            if (!models.srd.back().features().variance)
                 SPECDEN_ERROR(variance, ": the variance model does not take variance (features ",
-                              models.srd_variance->features().to_string(), ")");
+                              models.srd.back().features().to_string(), ")");
         }
     }
-    if (wanted.mc) models.mc = load_model(opt.mc_model, "mc");
-    if (wanted.single) models.single = load_model(opt.single_model, "aio");
-    if (wanted.fast) models.fast = load_model(opt.fast_model, "fast");
+    if (wanted.mc) models.mc.push_back(load_model(opt.mc_model, "mc"));
+    if (wanted.single) {
+        models.single.push_back(load_model(opt.single_model, "aio"));
+        // With the shipped default come its networks for renders with fewer AOVs.
+        if (opt.single_model.empty())
+            for (const char* name : single_feature_set_models)
+                if (std::ifstream(shipped_model_path(name))) models.single.push_back(load_model({}, name));
+    }
+    if (wanted.fast) models.fast.push_back(load_model(opt.fast_model, "fast"));
     return std::make_unique<ocio::Pipeline>(std::move(models), po);
 }
 

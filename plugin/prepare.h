@@ -41,11 +41,12 @@ struct Prepared {
 };
 
 /// Checks and packs `color` and the AOVs `features` needs over `roi` (all of `color`
-/// when undefined), and the external luminance image when `want_luma`. With
-/// `variance_if_present`, the variance AOV is packed too when it is found (a model
-/// that takes it is then picked), and its absence is no error.
+/// when undefined), and the external luminance image when `want_luma`. The AOVs of
+/// `if_present` are packed too when they are found (a model that takes them is then
+/// picked), and their absence is no error unless Aux names their image or channels.
 Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core::Features& features,
-                         OIIO::ROI roi, bool want_luma = false, bool variance_if_present = false);
+                         OIIO::ROI roi, bool want_luma = false,
+                         const core::Features& if_present = core::Features{true, false, false, false, false});
 
 /// A float copy of `color` cropped to the ROI with `rgb` (packed, roi-sized) written
 /// over its R, G, B, or appended as "<layer>.R/G/B" when `layer` is given.

@@ -8,6 +8,7 @@ add_executable(specden_tests
   arena_planner_test.cpp
   dataset_test.cpp
   variance_test.cpp
+  feature_sets_test.cpp
   demodulation_test.cpp
   grey_test.cpp
   kernel_filter_test.cpp

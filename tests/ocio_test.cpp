@@ -188,7 +188,7 @@ TEST_CASE("pipeline: keep-luma keeps the input's Y - merged takes Y from MC and 
     // A linear space: the checks below are of which image each channel comes from,
     // and untrained outputs near Y = 0 would make a ratio space's round trip inexact.
     po.yuv_space = "yuv_bt709";
-    ocio::Pipeline pipeline({srd, mc, {}}, po);
+    ocio::Pipeline pipeline({{srd}, {mc}, {}, {}}, po);
     const int w = 24, h = 20;
     const size_t n = size_t(w) * h;
     std::vector<float> color = test::random_values(n * 3, 1, 0.f, 2.f), albedo(n * 3, 0.5f),

@@ -67,7 +67,7 @@ TEST_CASE("variance: pbrt's Variance.* is found and turned into the noise of the
     // Optional: absent and not required is no error, required is one naming what was tried.
     OIIO::ImageBuf no_var = OIIO::ImageBufAlgo::channels(src, 10, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9});
     no_var.specmod().channelnames = {"R", "G", "B", "Albedo.R", "Albedo.G", "Albedo.B", "Ns.X", "Ns.Y", "Ns.Z", "P.Z"};
-    CHECK(prepare_denoise(no_var, {}, core::Features::all(), {}, false, true).variance.empty());
+    CHECK(prepare_denoise(no_var, {}, core::Features::all(), {}, false, with_variance()).variance.empty());
     CHECK_THROWS_WITH_AS(prepare_denoise(no_var, {}, f, {}), doctest::Contains("no variance channels (tried \"Variance.R"),
                          Error);
 
@@ -91,7 +91,7 @@ TEST_CASE("variance: a model widened to the feature computes what the model did,
                                                      core::TransferKind::PU, 9);
     const core::Model wide = plain.with_features(with_variance());
     CHECK(wide.features().variance);
-    CHECK(wide.weights().meta("provenance").find("widened") != std::string::npos);
+    CHECK(wide.weights().meta("provenance").find("variance new, weighted 0") != std::string::npos);
     const int w = 32, h = 32;
     test::RandomImages images(w, h, 3.f);
     const std::vector<float>& color = images.color;
@@ -103,8 +103,7 @@ TEST_CASE("variance: a model widened to the feature computes what the model did,
     core::UNetFilter(wide, fo).execute(in, core::ImageView::packed(b.data(), w, h, 3));
     for (size_t i = 0; i < a.size(); ++i) REQUIRE(b[i] == doctest::Approx(a[i]).epsilon(1e-5));
 
-    // Widening a colour-only model to albedo puts the old weights on colour, and
-    // dropping a feature is refused.
+    // Widening a colour-only model to albedo puts the old weights on colour.
     const core::Model colour_only = core::Model::untrained(core::UNetDesc::fast(), core::Features{},
                                                            core::TransferKind::PU, 9);
     const core::Model with_albedo = colour_only.with_features(core::Features{true, true, false, false});
@@ -112,7 +111,22 @@ TEST_CASE("variance: a model widened to the feature computes what the model did,
     core::UNetFilter(colour_only, fo).execute(in, core::ImageView::packed(c.data(), w, h, 3));
     core::UNetFilter(with_albedo, fo).execute(in, core::ImageView::packed(d.data(), w, h, 3));
     for (size_t i = 0; i < c.size(); ++i) REQUIRE(d[i] == doctest::Approx(c[i]).epsilon(1e-5));
-    CHECK_THROWS_WITH_AS(wide.with_features(core::Features::all()), doctest::Contains("drop some"), Error);
+
+    // Dropping a feature takes its weights away and keeps the others where they were:
+    // narrowed back, both widened models are the models they came from.
+    for (const auto& [narrowed, original] :
+         {std::pair{wide.with_features(core::Features::all()), &plain},
+          std::pair{with_albedo.with_features(core::Features{}), &colour_only}}) {
+        CHECK(narrowed.features() == original->features());
+        CHECK(narrowed.weights().meta("provenance").find("dropped") != std::string::npos);
+        for (const auto& [key, t] : original->weights().tensors) {
+            CAPTURE(key);
+            REQUIRE(narrowed.weights().tensors.at(key).shape == t.shape);
+            CHECK(narrowed.weights().tensors.at(key).values == t.values);
+        }
+    }
+    CHECK_THROWS_WITH_AS(wide.with_features(core::Features{false, true, false, false}),
+                         doctest::Contains("lack colour"), Error);
 
     // The variance input is read: after a change of its weights it changes the output.
     core::Weights changed = wide.weights();
@@ -148,8 +162,12 @@ TEST_CASE("variance: the model with variance runs where the render has it, the p
     Report ra, rb;
     REQUIRE_MESSAGE(d.run(a, src, {}, {}, 0, &ra), a.geterror());
     REQUIRE_MESSAGE(d.run(b, no_var, {}, {}, 0, &rb), b.geterror());
-    CHECK(ra.summary.find("srd weights: " + var_path + " (the render has variance") != std::string::npos);
-    CHECK(rb.summary.find("srd weights: " + plain_path + " (the render has no variance") != std::string::npos);
+    CHECK(ra.summary.find("srd weights: " + var_path + " (takes colour, albedo, normal, depth, variance: the richest") !=
+          std::string::npos);
+    CHECK(rb.summary.find("srd weights: " + plain_path + " (takes colour, albedo, normal, depth; the render has no "
+                          "variance, which " + var_path + " would take)") != std::string::npos);
+    CHECK(ra.missing_inputs.empty());
+    CHECK(rb.missing_inputs == std::vector<std::string>{"variance"});
 
     // Each equals its model run alone.
     Options only_var = o, only_plain = o;

@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <set>
 #include <unistd.h>
 
 namespace specden::cli {
@@ -35,6 +36,7 @@ struct Modifier {
 /// networks (one Denoiser per distinct --denoise setting) and the progress line.
 struct Session {
     std::map<std::string, std::unique_ptr<Denoiser>> denoisers;
+    std::set<std::string> notes_given;  // each note once per run, not once per frame
     bool progress_shown = false;
     std::string frame_label;  // "frame 12 (3/10)" while a sequence runs
     RunStats stats;
@@ -244,6 +246,19 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
                 std::fprintf(stderr, "specden: %s\n", std::string(line).c_str());
         if (!report.model_trained)
             std::fprintf(stderr, "specden: warning: the model's weights are untrained\n");
+    }
+    if (!report.missing_inputs.empty()) {
+        // A quiet fallback would hide channels that are there under names we do not
+        // know: say once what was missing and how to name it.
+        const std::string missing = OIIO::Strutil::join(report.missing_inputs, ", ");
+        const std::string note = OIIO::Strutil::fmt::format(
+            "note: {}: no {} channels; denoised with the model trained without them (if they are there "
+            "under other names, give them: --denoise:albedoch=..., normalch=..., depthch=...)",
+            image_name(color, "input"), missing);
+        if (session.notes_given.insert(missing).second) {
+            std::fprintf(stderr, "specden: %s\n", note.c_str());
+            session.stats.warnings.push_back(note);
+        }
     }
     s.read_seconds = 0;
     // Keep the file's own pixel type (often half) unless -o:datatype says otherwise.

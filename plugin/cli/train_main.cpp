@@ -179,7 +179,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
         initial = core::Model::from_weights(std::move(w));
     }
     if (!ap["init"].get().empty() && !features_text.empty() && !(features == initial.features())) {
-        std::printf("specden-train: %s takes %s; widened to %s\n", ap["init"].get().c_str(),
+        std::printf("specden-train: %s takes %s; given %s\n", ap["init"].get().c_str(),
                     initial.features().to_string().c_str(), features.to_string().c_str());
         initial = initial.with_features(features);
     }

@@ -129,14 +129,15 @@ public:
             throw py::value_error("variance needs spp, the samples per pixel of the render");
         aux.samples_per_pixel = spp;
         std::string missing;
-        for (const std::string& input : m_denoiser.inputs()) {
+        for (const std::string& input : m_denoiser.required_inputs()) {
             const bool given = (input == "albedo" && albedo) || (input == "normal" && normal) ||
                                (input == "depth" && depth);
             if (!given) missing += (missing.empty() ? "" : ", ") + input;
         }
         if (!missing.empty())
-            throw py::value_error("the networks of this mode also read " + missing +
-                                  "; pass them, or use mode=\"mc\", which needs colour only");
+            throw py::value_error("the networks of this mode also need " + missing +
+                                  "; pass them, or run on colour alone with the default mode and its shipped "
+                                  "models, or with mode=\"mc\"");
 
         // Progress is called with the GIL held; False (or an exception) cancels.
         std::optional<py::error_already_set> raised;
@@ -179,6 +180,7 @@ public:
     }
 
     std::vector<std::string> inputs() const { return m_denoiser.inputs(); }
+    std::vector<std::string> required_inputs() const { return m_denoiser.required_inputs(); }
 
     static py::object error_type;
 
@@ -228,7 +230,10 @@ PYBIND11_MODULE(specden, m)
              py::arg("variance") = py::none(), py::arg("spp") = 0, py::arg("progress") = py::none(),
              "Denoises H x W x 3 (or x 4, alpha passed through) colour; returns a new float32 array.")
         .def_property_readonly("inputs", &PyDenoiser::inputs,
-                               "Auxiliary inputs the loaded networks read: 'albedo', 'normal', 'depth'.");
+                               "Auxiliary inputs some loaded model reads: 'albedo', 'normal', 'depth'. A frame "
+                               "without some runs the model trained for what it has.")
+        .def_property_readonly("required_inputs", &PyDenoiser::required_inputs,
+                               "Those of inputs that a frame cannot do without (none in the default mode).");
 
     m.def(
         "denoise",

@@ -139,7 +139,7 @@ def test_wrong_shapes_dtypes_and_sizes_raise_value_error_naming_the_argument(inp
         (dict(color=c, albedo=a, normal=n[..., :1], depth=z), r"normal: expected 3 channels, got shape \(64, 64, 1\)"),
         (dict(color=c, albedo=a, normal=n, depth=np.dstack([z, z])), r"depth: expected 1 channels, got shape \(64, 64, 2\)"),
         (dict(color=c[:0], albedo=a[:0], normal=n[:0], depth=z[:0]), r"color: empty image"),
-        (dict(color=c), r"also read albedo, normal, depth"),
+        (dict(color=c, mode="srd"), r"also need albedo, normal, depth"),
     ]
     for kwargs, message in cases:
         with pytest.raises(ValueError, match=message):

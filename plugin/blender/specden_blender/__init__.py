@@ -2,8 +2,9 @@
 """specden for Blender 3.4 (Debian's, which has no denoiser of its own).
 
 Image Editor > Image > Spectral Denoise denoises the Render Result (or the active
-image) with the view layer's Denoising Albedo, Normal and Depth passes, into a new
-image. "Denoise after render" (Render Properties > specden) does it for every
+image) with the view layer's Denoising Albedo, Normal and Depth passes where it has
+them (the default network has weights for colour alone and for colour + albedo too),
+into a new image. "Denoise after render" (Render Properties > specden) does it for every
 rendered frame. The work is done by the `specden` Python module."""
 
 bl_info = {
@@ -68,10 +69,11 @@ class SpecdenPreferences(bpy.types.AddonPreferences):
                ("fp32", "fp32", "Always 32-bit floats"), ("bf16", "bf16", "bfloat16 (needs AVX512-BF16 or AMX)")])
     mode: bpy.props.EnumProperty(
         name="Mode", default="single",
-        items=[("single", "All-in-one", "One network for colour and luminance: the best, keeps texture (needs the passes)"),
+        items=[("single", "All-in-one", "One network for colour and luminance: the best, keeps texture; runs on any "
+                "passes, best with Denoising Data"),
                ("merged", "Merged", "SRd's colour with the secondary denoiser's luminance (needs the passes)"),
                ("srd", "SRd", "The colour network alone (needs the passes)"),
-               ("mc", "Colour only", "The secondary denoiser alone: needs no passes"),
+               ("mc", "Colour only", "The secondary denoiser alone: reads no passes"),
                ("fast", "Fast preview", "The preview network: a quarter of SRd's cost (needs the passes)")])
 
     def draw(self, context):
@@ -97,10 +99,11 @@ def _denoiser(context):
 
 def _denoise_file(context, path, layer, camera, progress=None):
     """Denoises one view layer of a multilayer EXR; returns (RGB float32 H x W x 3,
-    top row first, and the frame's passes from passes.read_layer)."""
+    top row first, the frame's passes from passes.read_layer, and the passes a
+    richer model would have read: the default runs on whatever the layer has)."""
     d = _denoiser(context)
     frame = passes.read_layer(path, layer)
-    missing = [name for name in d.inputs if frame.get(name) is None]
+    missing = [name for name in d.required_inputs if frame.get(name) is None]
     if missing:
         raise passes.MissingPasses(missing, layer)
     normal = frame.get("normal")
@@ -109,7 +112,7 @@ def _denoise_file(context, path, layer, camera, progress=None):
     rgb = d.run(frame["color"], frame.get("albedo") if "albedo" in d.inputs else None,
                 normal if "normal" in d.inputs else None, frame.get("depth") if "depth" in d.inputs else None,
                 progress=progress)
-    return rgb, frame
+    return rgb, frame, [name for name in d.inputs if frame.get(name) is None]
 
 
 def _render_result_file(context, image):
@@ -190,12 +193,14 @@ class SPECDEN_OT_denoise(bpy.types.Operator):
                 return {"CANCELLED"}
             self.report({"ERROR"}, f"Spectral Denoise: {self._error}")
             return {"CANCELLED"}
-        rgb, frame = self._result
+        rgb, frame, lacking = self._result
         out = _store(f"{self._image_name} (specden)", rgb, frame.get("alpha"))
         space = context.space_data if context.area and context.area.type == "IMAGE_EDITOR" else None
         if space is not None:
             space.image = out
         self.report({"INFO"}, f"Spectral Denoise: wrote image \"{out.name}\"")
+        if lacking:
+            self.report({"INFO"}, "Spectral Denoise: " + passes.improve_hint(lacking))
         return {"FINISHED"}
 
     def execute(self, context):
@@ -257,10 +262,10 @@ def _after_render_frame(scene, _depsgraph=None):
               file=sys.stderr)
         return
     try:
-        rgb, frame = _denoise_file(bpy.context, path, _view_layer_name(scene), scene.camera)
+        rgb, frame, lacking = _denoise_file(bpy.context, path, _view_layer_name(scene), scene.camera)
         target = path if s.animation_output == "REPLACE" else passes.beside(path)
         passes.write_result(path, target, frame, rgb)
-        print(f"specden: denoised {path} -> {target}")
+        print(f"specden: denoised {path} -> {target}" + (f"; {passes.improve_hint(lacking)}" if lacking else ""))
     except Exception as e:
         print(f"specden: {path}: {e}", file=sys.stderr)
 
@@ -275,9 +280,10 @@ def _after_render(scene, _depsgraph=None):
         return
     try:
         path = _render_result_file(bpy.context, image)
-        rgb, frame = _denoise_file(bpy.context, path, _view_layer_name(scene), scene.camera)
+        rgb, frame, lacking = _denoise_file(bpy.context, path, _view_layer_name(scene), scene.camera)
         out = _store("Render Result (specden)", rgb, frame.get("alpha"))
-        print(f"specden: denoised the Render Result into \"{out.name}\"")
+        print(f"specden: denoised the Render Result into \"{out.name}\""
+              + (f"; {passes.improve_hint(lacking)}" if lacking else ""))
     except Exception as e:
         print(f"specden: Denoise after render: {e}", file=sys.stderr)
 

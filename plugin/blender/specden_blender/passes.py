@@ -14,7 +14,14 @@ class MissingPasses(RuntimeError):
         self.missing = missing
         names = ", ".join(f"Denoising {m.capitalize()}" for m in missing)
         super().__init__(f"view layer \"{layer}\" has no {names} pass; turn on {PASSES_HINT} and render "
-                         f"again, or choose the mode \"Colour only\" in the add-on's preferences")
+                         f"again, or choose the mode \"All-in-one\" or \"Colour only\" in the add-on's preferences")
+
+
+def improve_hint(lacking):
+    """The one-line notice for a layer denoised without some of the passes the
+    default network reads."""
+    names = ", ".join(f"Denoising {m.capitalize()}" for m in lacking)
+    return f"denoised without {names}; turn on {PASSES_HINT} for a result that keeps more detail"
 
 
 def _find_layer(spec):

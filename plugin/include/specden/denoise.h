@@ -101,6 +101,10 @@ struct Report {
     std::string summary;
     long long non_finite = 0;
     bool model_trained = false;
+    /// AOVs ("albedo", "normal", "depth", "variance") the frame lacked that a
+    /// richer model of a network that ran would have taken: a host's notice of the
+    /// passes that would improve the result. Empty when the frame had them all.
+    std::vector<std::string> missing_inputs;
     /// Seconds of each stage of the run, in order: "input" (channel discovery and
     /// packing), each network ("single", "srd", "mc", "fast"; of which "... build" was
     /// building it for this size), "merge", "output" (the result image).
@@ -135,9 +139,13 @@ public:
     /// False (with error()) if the model could not be loaded.
     bool ok() const;
     const std::string& error() const;
-    /// The auxiliary inputs the loaded networks read besides colour, by name
-    /// ("albedo", "normal", "depth"), so a host can ask for them up front.
+    /// The auxiliary inputs some loaded model reads besides colour, by name
+    /// ("albedo", "normal", "depth"), so a host can ask for them up front. A frame
+    /// without some of them runs the model trained for what it has.
     std::vector<std::string> inputs() const;
+    /// Those of inputs() that every model of a network needs: a frame without them
+    /// cannot run (none for the default mode, which has a colour-only model).
+    std::vector<std::string> required_inputs() const;
     bool run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& aux = {},
              OIIO::ROI roi = {}, int nthreads = 0, Report* report = nullptr);
     /// As above, with `progress` in place of Options::progress for this run.
