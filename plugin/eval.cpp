@@ -153,7 +153,7 @@ bool scene_selected(const std::string& folder, const std::string& scenes)
 
 std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& noisy,
                                 const OIIO::ImageBuf& ref, const Aux& aux, int nthreads,
-                                const OIIO::ImageBuf* ref_b)
+                                const OIIO::ImageBuf* ref_b, EvalPictures* pictures)
 {
     Prepared p = prepare_denoise(noisy, aux, pipeline.required_features(), {}, false, pipeline.wanted_features());
     Prepared r = prepare_denoise(ref, {}, core::Features{}, p.roi);
@@ -223,7 +223,11 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
     std::vector<float> gt_l_srd_color = swap(yuv, srd, gt, w, h);
     std::vector<float> gt_l_mc_color = swap(yuv, mc, gt, w, h);
     std::vector<float> srd_color_mc_l = swap(yuv, srd, mc, w, h);
+    if (pictures) *pictures = EvalPictures{w, h, {}};
     auto row = [&](const char* section, const char* name, std::vector<float>& img) {
+        if (pictures && std::string(section) != "b" && std::string(section) != "c")
+            pictures->images.emplace_back(
+                name, core::display_from_linear(ImageView::packed(img.data(), w, h, 3), reference.exposure));
         return measure(section, name, img, reference, split);
     };
     std::vector<MetricRow> rows{row("", "noisy input", p.color), row("a", "SRd", srd), row("a", "MC", mc),
@@ -239,6 +243,12 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
             row("b", "GT.L + MC.color", gt_l_mc_color),
             row("c", "SRd.color + MC.L", srd_color_mc_l)})
         rows.push_back(std::move(r));
+    if (pictures) {
+        pictures->images.emplace_back("reference", reference.display);
+        if (!p.albedo.empty())
+            pictures->images.emplace_back("albedo",
+                                          core::display_from_linear(ImageView::packed(p.albedo.data(), w, h, 3), 1.f));
+    }
     return rows;
 }
 

@@ -55,13 +55,22 @@ struct EvalCase {
     std::string ref_b_path;  ///< empty: no second reference
 };
 
+/// The pictures of one evaluated render, for the report: display-encoded RGB on
+/// the 0..255 scale, every one with the reference's exposure (albedo: exposure 1).
+struct EvalPictures {
+    int width = 0, height = 0;
+    /// "noisy input", each output of the table's section a in its order, then
+    /// "reference" and, where the render has one, "albedo".
+    std::vector<std::pair<std::string, std::vector<float>>> images;
+};
+
 /// Runs both networks (and the all-in-one network, when the pipeline has one) once
 /// on `noisy` and measures every row against `ref`; with `ref_b`, an independent
 /// second reference of the same spp, each row's `truth` too. Only the colour of the
-/// references is read.
+/// references is read. With `pictures`, the images measured are kept there.
 std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& noisy,
                                 const OIIO::ImageBuf& ref, const Aux& aux = {}, int nthreads = 0,
-                                const OIIO::ImageBuf* ref_b = nullptr);
+                                const OIIO::ImageBuf* ref_b = nullptr, EvalPictures* pictures = nullptr);
 
 /// The metrics of one image's colour against a reference (same size), with the
 /// L/C split of `config`'s yuv_bt709: the row `--eval` prints in a chain.

@@ -94,6 +94,12 @@ if(SPECDEN_BUILD_PYTHON)
   set_tests_properties("python: the specden module (pytest)" PROPERTIES ENVIRONMENT "${SPECDEN_PYTEST_ENV}"
     FAIL_REGULAR_EXPRESSION "no tests ran|[0-9]+ skipped")
 endif()
+find_program(SPECDEN_CHROMIUM chromium)
+if(SPECDEN_CHROMIUM AND Python3_EXECUTABLE)
+  add_test(NAME "eval: the report renders in headless Chromium with every picture and the table"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_test.sh $<TARGET_FILE:specden_cli> ${SPECDEN_CHROMIUM}
+                   ${PROJECT_SOURCE_DIR} ${Python3_EXECUTABLE})
+endif()
 find_program(SPECDEN_BLENDER blender)
 if(SPECDEN_BUILD_PYTHON AND SPECDEN_BLENDER AND NOT SPECDEN_SANITIZE)
   # Blender loads the module into its own (uninstrumented) Python, so not in the sanitizer build.

@@ -4,6 +4,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "plugin/eval.h"
+#include "plugin/eval_report.h"
 #include "plugin/prepare.h"
 
 #include <OpenImageIO/argparse.h>
@@ -40,6 +41,10 @@ int run_eval(const std::vector<std::string>& args)
     ap.arg("--per-scene").dest("per_scene").help("A table per scene and spp, not only per spp").store_true();
     ap.arg("--format FMT").help("md, csv or json").defaultval("md");
     ap.arg("-o FILE").dest("output").help("Write the table to FILE instead of stdout").defaultval("");
+    ap.arg("--report DIR").dest("report")
+        .help("Also write DIR/index.html: the table, and per image crops of the input, each output, the reference "
+              "and the albedo with error heat maps and a 1:1 / 4:1 zoom (self-contained)")
+        .defaultval("");
     ap.arg("--model FILE").help("SRd weights (default: shipped srd)").defaultval("");
     ap.arg("--variance-model FILE").dest("variance_model").help("SRd weights trained with variance, for renders that have it (none ships)").defaultval("");
     ap.arg("--symmetric 0|1").help("Average the colour networks over the rotations of R, G, B (see --denoise:symmetric; default as there)").defaultval("auto");
@@ -104,6 +109,10 @@ int run_eval(const std::vector<std::string>& args)
     if (threads < 0)
         SPECDEN_ERROR("eval: --threads ", threads, " is out of range: expected 0 (all cores) or more");
     const bool progress = isatty(2);
+    std::optional<EvalReport> report;
+    if (!ap["report"].get().empty()) report.emplace(ap["report"].get());
+    // The report crops where the default output errs most.
+    const std::string crop_by = pipeline->single() ? "all-in-one" : "merged";
 
     // Groups by spp (and scene with --per-scene), in spp order.
     const bool per_scene = ap["per_scene"].get<int>() != 0;
@@ -115,9 +124,13 @@ int run_eval(const std::vector<std::string>& args)
             std::fprintf(stderr, "\r[%zu/%zu] %s", i + 1, cases.size(), c.noisy_path.c_str());
         std::optional<OIIO::ImageBuf> second;
         if (!c.ref_b_path.empty()) second.emplace(c.ref_b_path), ++with_ref_b;
+        EvalPictures pictures;
         by_group[{c.spp, per_scene ? c.scene : ""}].push_back(
             evaluate(*pipeline, OIIO::ImageBuf(c.noisy_path), OIIO::ImageBuf(c.ref_path), {}, threads,
-                     second ? &*second : nullptr));
+                     second ? &*second : nullptr, report ? &pictures : nullptr));
+        if (report)
+            report->add(datasets.empty() ? c.noisy_path : c.scene + ", " + std::to_string(c.spp) + " spp", pictures,
+                        crop_by);
     }
     if (progress) std::fprintf(stderr, "\n");
     if (!datasets.empty())
@@ -130,6 +143,10 @@ int run_eval(const std::vector<std::string>& args)
         groups.push_back({label, int(images.size()), average_rows(images)});
     }
     const std::string text = format_eval(groups, format);
+    if (report) {
+        report->finish(format_eval(groups, "md"));
+        std::fprintf(stderr, "specden eval: wrote %s/index.html\n", ap["report"].get().c_str());
+    }
     const std::string output = ap["output"].get();
     if (output.empty()) {
         std::fputs(text.c_str(), stdout);
