@@ -1,11 +1,18 @@
 #!/usr/bin/env bash
-# bench_sequence: frames per second of one `specden` run over a 10-frame 1280x720
-# sequence (models loaded once) against 10 separate invocations of the same frames,
-# timed in the same run. Usage: bench/bench_sequence.sh [SPECDEN] [FRAMES]
+# bench_sequence: the command end to end on a 10-frame 1280x720 sequence (half EXRs with
+# the dataset's 13 channels), against what oiiotool takes to read and write the same
+# frames, all in the same run:
+#   - oiiotool, one run over the frames (read + write only);
+#   - specden --denoise:mode=fast, one run (target: per frame <= 0.8x oiiotool's);
+#   - specden --denoise (the default), one run (target: per frame <= the default's
+#     in-memory time, bench_frame, + 0.5x oiiotool's), and 10 separate runs;
+#   - bench_frame: the default and fast in memory, for the target and the overhead.
+# Usage: bench/bench_sequence.sh [SPECDEN] [FRAMES] [BUILD]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 specden=${1:-./build/plugin/specden}
 frames=${2:-10}
+build=${3:-build}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 # 720p frames with every AOV, from the bundled example (resized, so each frame is
@@ -14,20 +21,39 @@ oiiotool examples/data/glass_spp0016.exr --resize 1280x720 -o "$tmp/frame.exr"
 for f in $(seq 1 "$frames"); do cp "$tmp/frame.exr" "$(printf "$tmp/in.%04d.exr" "$f")"; done
 now() { date +%s.%N; }
 t0=$(now)
-"$specden" --frames "1-$frames" "$tmp/in.#.exr" --denoise -o "$tmp/seq.#.exr" > /dev/null
+oiiotool --frames "1-$frames" "$tmp/in.#.exr" -o "$tmp/copy.#.exr"
 t1=$(now)
+"$specden" --frames "1-$frames" "$tmp/in.#.exr" --denoise:mode=fast -o "$tmp/fast.#.exr" > /dev/null
+t2=$(now)
+"$specden" --frames "1-$frames" "$tmp/in.#.exr" --denoise -o "$tmp/seq.#.exr" > /dev/null
+t3=$(now)
 for f in $(seq 1 "$frames"); do
   n=$(printf %04d "$f")
   "$specden" "$tmp/in.$n.exr" --denoise -o "$tmp/one.$n.exr" > /dev/null
 done
-t2=$(now)
+t4=$(now)
 cmp -s "$tmp/seq.0001.exr" "$tmp/one.0001.exr" || { echo "bench_sequence: outputs differ" >&2; exit 1; }
-python3 - "$t0" "$t1" "$t2" "$frames" <<'PY'
+mem_default=$("$build/bench/bench_frame" "$tmp/frame.exr" 3)
+mem_fast=$("$build/bench/bench_frame" "$tmp/frame.exr" 3 auto - fast)
+python3 - "$t0" "$t1" "$t2" "$t3" "$t4" "$frames" "$mem_default" "$mem_fast" <<'PY'
 import sys
-t0, t1, t2, n = map(float, sys.argv[1:5])
-seq, sep = t1 - t0, t2 - t1
-print(f'{{"case":"sequence_720p","frames":{int(n)},"sequence_s":{seq:.2f},"separate_s":{sep:.2f}}}')
-print(f"| one run, --frames 1-{int(n)} | {seq:.2f} s | {n/seq:.2f} frames/s |")
-print(f"| {int(n)} separate runs | {sep:.2f} s | {n/sep:.2f} frames/s |")
-print(f"sequence speed-up: {sep/seq:.2f}x (same frames, same run)")
+t0, t1, t2, t3, t4, n, mem_default, mem_fast = map(float, sys.argv[1:9])
+oiio, fast, seq, sep = (t1 - t0) / n, (t2 - t1) / n, (t3 - t2) / n, (t4 - t3) / n
+mem_default, mem_fast = mem_default / 1e3, mem_fast / 1e3
+default_target = mem_default + 0.5 * oiio
+print(f'{{"case":"sequence_720p","frames":{int(n)},"oiiotool_s":{oiio:.3f},"fast_s":{fast:.3f},'
+      f'"default_s":{seq:.3f},"separate_s":{sep:.3f},"default_in_memory_s":{mem_default:.3f},'
+      f'"fast_in_memory_s":{mem_fast:.3f}}}')
+print("| per frame (1280x720, 13 half channels) | s |")
+print("|---|---|")
+print(f"| oiiotool read + write (one run over {int(n)} frames) | {oiio:.3f} |")
+print(f"| specden --denoise:mode=fast (one run) | {fast:.3f} |")
+print(f"| specden --denoise, the default (one run) | {seq:.3f} |")
+print(f"| specden --denoise, {int(n)} separate runs | {sep:.3f} |")
+print(f"| the default in memory (bench_frame) | {mem_default:.3f} |")
+print(f"| fast in memory (bench_frame) | {mem_fast:.3f} |")
+print(f"fast / oiiotool: {fast / oiio:.2f} (target <= 0.80)")
+print(f"default: {seq:.3f} s against in-memory + 0.5 x oiiotool = {default_target:.3f} s: "
+      f"{seq / default_target:.2f}x (target <= 1.00)")
+print(f"sequence speed-up over separate runs: {sep / seq:.2f}x")
 PY

@@ -113,7 +113,14 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         ocio::PipelineReport r = m_impl->pipeline->run(
             mode, p.images(), core::ImageView::packed(out.data(), w, h, 3), p.luma_view(), nthreads, progress);
         t = clock::now();
-        OIIO::ImageBuf result = image_with_rgb(color, p, out, m_impl->opt.layer);
+        // dst == color (as ImageBufAlgo allows): RGB is replaced in place, sparing a
+        // copy of every channel of the frame.
+        const bool in_place = &dst == &color && can_write_in_place(dst, p, m_impl->opt.layer);
+        OIIO::ImageBuf result;
+        if (in_place)
+            set_rgb(dst, p, out);
+        else
+            result = image_with_rgb(color, p, out, m_impl->opt.layer);
         const double output_seconds = since(t);
         if (report) {
             auto& stages = report->stage_seconds;
@@ -152,7 +159,7 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
                                            std::pair{m.depth, "depth"}, std::pair{m.variance, "variance"}})
                 if (on) report->missing_inputs.emplace_back(name);
         }
-        dst = std::move(result);
+        if (!in_place) dst = std::move(result);
         return true;
     } catch (const std::exception& e) {
         dst.errorfmt("{}", e.what());

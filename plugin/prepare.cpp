@@ -28,12 +28,17 @@ std::vector<float> packed_channels(const OIIO::ImageBuf& buf, const std::vector<
     // (files, and arrays wrapped with their own strides).
     const size_t n = idx.size();
     std::vector<float> data(size_t(roi.width()) * roi.height() * n);
-    for (size_t c = 0; c < n; ++c) {
+    // Channels that follow each other in the image (R, G, B; Albedo.R, .G, .B) are
+    // taken in one pass over the frame, not one pass each.
+    for (size_t c = 0; c < n;) {
+        size_t run = 1;
+        while (c + run < n && idx[c + run] == idx[c] + int(run)) ++run;
         roi.chbegin = idx[c];
-        roi.chend = idx[c] + 1;
+        roi.chend = idx[c] + int(run);
         if (!buf.get_pixels(roi, OIIO::TypeDesc::FLOAT, data.data() + c, OIIO::stride_t(n * sizeof(float)),
                             OIIO::stride_t(n * sizeof(float) * size_t(roi.width()))))
             SPECDEN_ERROR(image_name(buf, "image"), ": ", buf.geterror());
+        c += run;
     }
     return data;
 }
@@ -238,7 +243,6 @@ OIIO::ImageBuf image_with_rgb(const OIIO::ImageBuf& color, const Prepared& p,
     OIIO::ImageBufAlgo::copy(result, color, OIIO::TypeDesc::FLOAT, p.roi);
     if (result.has_error())
         SPECDEN_ERROR(image_name(color, "colour image"), ": ", result.geterror());
-    const int w = p.roi.width();
     if (!layer.empty()) {
         for (const char* c : {".R", ".G", ".B"})
             if (result.spec().channelindex(layer + c) >= 0)
@@ -256,14 +260,31 @@ OIIO::ImageBuf image_with_rgb(const OIIO::ImageBuf& color, const Prepared& p,
         joined.specmod().extra_attribs = result.spec().extra_attribs;
         return joined;
     }
+    set_rgb(result, p, rgb);
+    return result;
+}
+
+void set_rgb(OIIO::ImageBuf& image, const Prepared& p, const std::vector<float>& rgb)
+{
+    const int w = p.roi.width();
     for (int c = 0; c < 3; ++c) {
         OIIO::ROI ch = p.roi;
         ch.chbegin = p.color_channels[c];
         ch.chend = ch.chbegin + 1;
-        result.set_pixels(ch, OIIO::TypeDesc::FLOAT, rgb.data() + c, 3 * sizeof(float),
-                          size_t(w) * 3 * sizeof(float));
+        if (!image.set_pixels(ch, OIIO::TypeDesc::FLOAT, rgb.data() + c, 3 * sizeof(float),
+                              size_t(w) * 3 * sizeof(float)))
+            SPECDEN_ERROR(image_name(image, "image"), ": ", image.geterror());
     }
-    return result;
+}
+
+bool can_write_in_place(const OIIO::ImageBuf& image, const Prepared& p, const std::string& layer)
+{
+    // Only a float buffer in memory covering the ROI exactly: anything else would
+    // change the image's type or extent, which the copy keeps as documented.
+    const OIIO::ROI all = image.roi();
+    return layer.empty() && image.localpixels() != nullptr && image.spec().format == OIIO::TypeDesc::FLOAT &&
+           all.xbegin == p.roi.xbegin && all.xend == p.roi.xend && all.ybegin == p.roi.ybegin &&
+           all.yend == p.roi.yend && all.depth() == 1;
 }
 
 NetworksWanted networks_for(const std::string& mode)

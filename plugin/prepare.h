@@ -53,6 +53,13 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
 OIIO::ImageBuf image_with_rgb(const OIIO::ImageBuf& color, const Prepared& p,
                               const std::vector<float>& rgb, const std::string& layer = {});
 
+/// Writes `rgb` (packed, roi-sized) over the R, G, B that `p` took from `image`.
+void set_rgb(OIIO::ImageBuf& image, const Prepared& p, const std::vector<float>& rgb);
+
+/// True when the result may go straight into `image`, the colour image itself: a
+/// float buffer in memory whose extent is the ROI, and no layer to add.
+bool can_write_in_place(const OIIO::ImageBuf& image, const Prepared& p, const std::string& layer);
+
 /// Which networks a pipeline loads.
 struct NetworksWanted {
     bool srd = false, mc = false, single = false, fast = false;

@@ -78,6 +78,29 @@ TEST_CASE("denoise: keeps size, AOV channels and metadata - writes finite RGB")
     CHECK(report.non_finite == 0);
 }
 
+TEST_CASE("denoise: dst may be the colour image: a float buffer changes in place, as the copy would")
+{
+    OIIO::ImageBuf src(fixture);
+    OIIO::ImageBuf copy;
+    REQUIRE_MESSAGE(denoise(copy, src, {}, test_options()), copy.geterror());
+    // In place: the same pixels, no new buffer (the chain relies on it to spare a copy).
+    OIIO::ImageBuf frame(fixture);
+    REQUIRE(frame.read(0, 0, true, OIIO::TypeDesc::FLOAT));
+    const void* pixels = frame.localpixels();
+    REQUIRE(pixels != nullptr);
+    Report report;
+    REQUIRE_MESSAGE(denoise(frame, frame, {}, test_options(), {}, 0, &report), frame.geterror());
+    CHECK(frame.localpixels() == pixels);
+    CHECK(OIIO::ImageBufAlgo::compare(frame, copy, 0, 0).maxerror == 0.0);
+    CHECK(frame.spec().nchannels == src.spec().nchannels);
+    // A half buffer cannot hold the result as it is: it is replaced by the float copy.
+    OIIO::ImageBuf half(fixture);
+    REQUIRE(half.read(0, 0, true, OIIO::TypeDesc::HALF));
+    REQUIRE_MESSAGE(denoise(half, half, {}, test_options()), half.geterror());
+    CHECK(half.spec().format == OIIO::TypeDesc::FLOAT);
+    CHECK(OIIO::ImageBufAlgo::compare(half, copy, 0, 0).maxerror == 0.0);
+}
+
 TEST_CASE("denoise: NaN and Inf inputs are processed, counted and reported")
 {
     OIIO::ImageBuf src(fixture);

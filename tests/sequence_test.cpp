@@ -109,6 +109,28 @@ TEST_CASE("frames: a sequence loads the models once, reports a bad frame by name
     CHECK(fs::last_write_time(dir / "clean.0001.exr") == before);
 }
 
+TEST_CASE("frames: a write that fails while the next frame runs counts against its own frame")
+{
+    // Writes overlap the next frame's network: frame 2's output path is a folder, so
+    // its rename fails after frame 3 has started; frame 2 fails, 1 and 3 are written.
+    const fs::path dir = make_frames("overlap", {1, 2, 3});
+    fs::create_directories(dir / "clean.0002.exr" / "occupied");
+    const std::string in = (dir / "render.#.exr").string(), out = (dir / "clean.#.exr").string();
+    RunStats stats;
+    CHECK(run_chain({"--frames", "1-3", in, "--denoise:model=" + model, "-o", out}, &stats) == 1);
+    CHECK(stats.frames_written == 2);
+    CHECK(stats.frames_failed == 1);
+    CHECK(fs::exists(dir / "clean.0001.exr"));
+    CHECK(fs::exists(dir / "clean.0003.exr"));
+    CHECK(fs::is_directory(dir / "clean.0002.exr" / "occupied"));  // nothing already there is lost
+    for (const auto& e : fs::directory_iterator(dir))
+        CHECK(e.path().filename().string().find(".tmp") == std::string::npos);
+    // The overlapped frames are those of separate runs, byte for byte.
+    REQUIRE(run_chain({(dir / "render.0003.exr").string(), "--denoise:model=" + model, "-o",
+                       (dir / "single.exr").string()}) == 0);
+    CHECK(bytes(dir / "single.exr") == bytes(dir / "clean.0003.exr"));
+}
+
 TEST_CASE("frames: without --frames a sequence runs over the frames on disk - misuse is an error")
 {
     const fs::path dir = make_frames("scan", {3, 9});

@@ -17,7 +17,10 @@
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <future>
 #include <map>
+#include <memory>
+#include <optional>
 #include <set>
 #include <unistd.h>
 
@@ -34,9 +37,41 @@ struct Modifier {
 
 /// What lives for a whole run, across the frames of a sequence: the loaded
 /// networks (one Denoiser per distinct --denoise setting) and the progress line.
+/// A file read ahead on another thread, while the frame before it is denoised.
+struct Prefetched {
+    OIIO::ImageBuf image;
+    std::string error;  // empty: read
+};
+
+/// A frame's write still running on another thread while the next frame is denoised.
+struct PendingWrite {
+    std::future<void> done;
+    int frame = 0;
+};
+
 struct Session {
     std::map<std::string, std::unique_ptr<Denoiser>> denoisers;
     std::set<std::string> notes_given;  // each note once per run, not once per frame
+    // In a sequence, reads and writes overlap the networks: the next frame's inputs
+    // are read ahead, and a frame's last -o is written while the next frame runs.
+    // Each failure still counts against its own frame.
+    bool overlap_io = false;
+    int frame = 0;
+    std::map<std::string, std::future<Prefetched>> prefetched;
+    std::optional<PendingWrite> pending_write;
+    std::vector<std::pair<int, std::string>> failed_writes;
+
+    /// Waits for the write in flight, if any; its failure is recorded for its frame.
+    void finish_write()
+    {
+        if (!pending_write) return;
+        try {
+            pending_write->done.get();
+        } catch (const std::exception& e) {
+            failed_writes.emplace_back(pending_write->frame, e.what());
+        }
+        pending_write.reset();
+    }
     bool progress_shown = false;
     std::string frame_label;  // "frame 12 (3/10)" while a sequence runs
     RunStats stats;
@@ -52,6 +87,7 @@ struct State {
     int max_memory_mb = 1024;
     int tile = 0;
     bool info = false, inplace = false;
+    bool last_step = false;  // the step running is the frame's last
 };
 
 struct Command {
@@ -109,9 +145,18 @@ OIIO::ImageBuf read_image(State& s, const std::string& path)
     else
         SPECDEN_ERROR(path, ": cannot open: ", std::strerror(errno));
     const auto start = std::chrono::steady_clock::now();
-    OIIO::ImageBuf buf(path);
-    if (!buf.read(0, 0, true, OIIO::TypeDesc::FLOAT))
-        SPECDEN_ERROR(path, ": cannot read: ", buf.geterror());
+    OIIO::ImageBuf buf;
+    // Read ahead while the frame before ran: the time counted is the wait for it.
+    if (auto it = s.session->prefetched.find(path); it != s.session->prefetched.end()) {
+        Prefetched p = it->second.get();
+        s.session->prefetched.erase(it);
+        if (!p.error.empty()) SPECDEN_ERROR(path, ": cannot read: ", p.error);
+        buf = std::move(p.image);
+    } else {
+        buf.reset(path);
+        if (!buf.read(0, 0, true, OIIO::TypeDesc::FLOAT))
+            SPECDEN_ERROR(path, ": cannot read: ", buf.geterror());
+    }
     s.read_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::error_code ec;
     s.inputs.push_back(fs::weakly_canonical(path, ec).string());
@@ -145,21 +190,37 @@ void write_image(State& s, const std::vector<std::string>& args, const Modifiers
         (target.parent_path() / ("." + target.filename().string() + ".tmp" +
                                  std::to_string(::getpid()) + target.extension().string()))
             .string();
-    const auto write_start = std::chrono::steady_clock::now();
-    if (!img.write(tmp)) {
-        std::remove(tmp.c_str());
-        SPECDEN_ERROR(path, ": cannot write: ", img.geterror());
+    const bool info = s.info;
+    auto write = [path, tmp, info](const OIIO::ImageBuf& image) {
+        const auto write_start = std::chrono::steady_clock::now();
+        if (!image.write(tmp)) {
+            std::remove(tmp.c_str());
+            SPECDEN_ERROR(path, ": cannot write: ", image.geterror());
+        }
+        std::error_code rename_error;
+        fs::rename(tmp, path, rename_error);
+        if (rename_error) {
+            std::remove(tmp.c_str());
+            SPECDEN_ERROR(path, ": cannot rename temporary file into place: ", rename_error.message());
+        }
+        if (info)
+            std::printf("specden: wrote %s (write %.3f s)\n", path.c_str(),
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count());
+        else
+            std::printf("specden: wrote %s\n", path.c_str());
+    };
+    Session& session = *s.session;
+    // A frame's last step in a sequence: written while the next frame runs, one
+    // write in flight. Nothing after it uses the image, so it moves, uncopied.
+    if (session.overlap_io && s.last_step) {
+        session.finish_write();
+        auto image = std::make_shared<OIIO::ImageBuf>(std::move(img));
+        s.stack.pop_back();
+        session.pending_write =
+            PendingWrite{std::async(std::launch::async, [write, image] { write(*image); }), session.frame};
+        return;
     }
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        std::remove(tmp.c_str());
-        SPECDEN_ERROR(path, ": cannot rename temporary file into place: ", ec.message());
-    }
-    if (s.info)
-        std::printf("specden: wrote %s (write %.3f s)\n", path.c_str(),
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count());
-    else
-        std::printf("specden: wrote %s\n", path.c_str());
+    write(img);
 }
 
 void denoise_command(State& s, const std::vector<std::string>&, const Modifiers& m)
@@ -224,7 +285,10 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
         load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - load_start).count();
     }
     Report report;
-    OIIO::ImageBuf out;
+    // The popped frame is ours alone: the result replaces its RGB in place (no copy
+    // of every channel), or a new image where it cannot (a layer to add).
+    const OIIO::TypeDesc file_format = color.nativespec().format;
+    OIIO::ImageBuf& out = color;
     const bool ok = denoiser->run(out, color, s.aux, {}, s.threads, &report);
     if (session.progress_shown && session.frame_label.empty()) {
         std::fprintf(stderr, "\n");
@@ -262,7 +326,7 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     }
     s.read_seconds = 0;
     // Keep the file's own pixel type (often half) unless -o:datatype says otherwise.
-    out.set_write_format(color.nativespec().format);
+    out.set_write_format(file_format);
     s.aux = {};
     s.stack.push_back(std::move(out));
 }
@@ -472,6 +536,7 @@ void run_steps(Session& session, const std::vector<Step>& steps)
     State s;
     s.session = &session;
     for (const Step& step : steps) {
+        s.last_step = &step == &steps.back();
         if (step.command.empty())
             s.stack.push_back(read_image(s, step.args[0]));
         else
@@ -536,19 +601,47 @@ int run_sequence(const Chain& chain, Session& session)
     const auto start = std::chrono::steady_clock::now();
     std::vector<int> failed;
     int done = 0, skipped = 0;
+    auto will_skip = [&](const std::vector<Step>& steps) {
+        const std::vector<std::string> outputs = outputs_of(steps);
+        return chain.skip_existing && !outputs.empty() &&
+               std::all_of(outputs.begin(), outputs.end(), [](const std::string& o) { return fs::exists(o); });
+    };
+    // A write that failed after its frame was counted done: the frame failed.
+    auto count_failed_writes = [&] {
+        for (const auto& [frame, error] : session.failed_writes) {
+            std::fprintf(stderr, "specden: error: frame %d: %s\n", frame, error.c_str());
+            failed.push_back(frame);
+            --done;
+        }
+        session.failed_writes.clear();
+    };
+    session.overlap_io = frames.size() > 1;
     for (size_t i = 0; i < frames.size(); ++i) {
         const int frame = frames[i];
         const std::vector<Step> steps = steps_for_frame(chain, frame);
-        const std::vector<std::string> outputs = outputs_of(steps);
-        if (chain.skip_existing && !outputs.empty() &&
-            std::all_of(outputs.begin(), outputs.end(), [](const std::string& o) { return fs::exists(o); })) {
+        if (will_skip(steps)) {
             ++skipped;
-            std::printf("specden: frame %d: skipped, %s exists\n", frame, outputs.back().c_str());
+            std::printf("specden: frame %d: skipped, %s exists\n", frame, outputs_of(steps).back().c_str());
             continue;
+        }
+        // Read the next frame's input files while this one runs.
+        for (size_t j = i + 1; j < frames.size() && session.overlap_io; ++j) {
+            const std::vector<Step> next = steps_for_frame(chain, frames[j]);
+            if (will_skip(next)) continue;
+            for (const Step& step : next)
+                if (step.command.empty() && fs::exists(step.args[0]) && !session.prefetched.count(step.args[0]))
+                    session.prefetched[step.args[0]] = std::async(std::launch::async, [path = step.args[0]] {
+                        Prefetched p;
+                        p.image.reset(path);
+                        if (!p.image.read(0, 0, true, OIIO::TypeDesc::FLOAT)) p.error = p.image.geterror();
+                        return p;
+                    });
+            break;
         }
         char label[64];
         std::snprintf(label, sizeof label, "frame %d (%zu/%zu) ", frame, i + 1, frames.size());
         session.frame_label = terminal ? label : "";
+        session.frame = frame;
         try {
             run_steps(session, steps);
             ++done;
@@ -558,6 +651,7 @@ int run_sequence(const Chain& chain, Session& session)
             std::fprintf(stderr, "specden: error: frame %d: %s\n", frame, e.what());
             failed.push_back(frame);
         }
+        count_failed_writes();
         if (terminal) {
             // Frames done so far set the ETA; skipped frames cost nothing.
             const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -568,6 +662,10 @@ int run_sequence(const Chain& chain, Session& session)
             session.progress_shown = false;
         }
     }
+    session.finish_write();
+    count_failed_writes();
+    session.prefetched.clear();  // reads for frames that never ran (none, unless one failed)
+    std::sort(failed.begin(), failed.end());
     session.frame_label.clear();
     session.stats.frames_written = done;
     session.stats.frames_skipped = skipped;

@@ -6,7 +6,8 @@
 ///  - errors never throw: they are recorded on `dst` (dst.has_error(), dst.geterror());
 ///  - `roi = {}` means the whole colour image; `nthreads = 0` means all cores;
 ///  - `dst` receives a copy of `color` over the ROI with R, G, B denoised, so the
-///    input's other channels (AOVs) and metadata are kept.
+///    input's other channels (AOVs) and metadata are kept; `dst` may be `color`
+///    itself, and then a float image in memory is changed in place (no copy).
 #pragma once
 
 #include <OpenImageIO/imagebuf.h>
