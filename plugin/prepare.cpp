@@ -180,8 +180,11 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
                           ")",
                           blender && kind != AovKind::Color
                               ? "; in Blender, turn on View Layer Properties > Passes > Data > Denoising Data, "
-                                "or denoise with --denoise:mode=mc, which needs colour only"
-                              : "");
+                                "or denoise with the default mode (single) and its shipped models, which run on "
+                                "colour alone"
+                              : kind != AovKind::Color
+                                    ? "; the default mode (single) with its shipped models runs without it"
+                                    : "");
         }
         out = packed_channels(*from, idx, p.roi);
         std::string taken;

@@ -44,7 +44,9 @@ target_compile_definitions(specden_tests PRIVATE
   # 0.25, 0.87); MC, colour only, erases the grid (0.08, 0.51) and fails both detail bounds.
   SPECDEN_MIN_TEXTURE_PSNR_GAIN_DB=5.0
   SPECDEN_MIN_TEXTURE_DETAIL_CORR=0.8
-  SPECDEN_MIN_TEXTURE_DETAIL_ENERGY=0.2)
+  SPECDEN_MIN_TEXTURE_DETAIL_ENERGY=0.2
+  # The colour-only model on the grid: it gains 3.3 dB (fp32), and 1 dB less is a loss.
+  SPECDEN_MIN_COLOUR_ONLY_TEXTURE_GAIN_DB=2.3)
 doctest_discover_tests(specden_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 find_package(Python3 COMPONENTS Interpreter)

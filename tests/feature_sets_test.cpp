@@ -21,18 +21,19 @@ namespace {
 
 const std::string fixture = std::string(SPECDEN_TEST_DATA) + "/glass64_spp0016.exr";
 
-/// A models folder with an untrained default network for the full set, colour +
-/// albedo, and colour only (no colour + albedo + normal model: that input must
-/// fall back to colour + albedo), found through $SPECDEN_MODELS while it lives.
+/// A models folder with an untrained default network for each of the shipped sets
+/// (found first through $SPECDEN_MODELS while it lives; there is no colour + albedo
+/// + depth model, so that input must fall back to colour + albedo).
 struct ModelsFolder {
     fs::path dir = fs::temp_directory_path() / "specden_feature_sets";
-    std::string full, albedo, colour;
+    std::string full, normal, albedo, colour;
 
     ModelsFolder()
     {
         fs::remove_all(dir);
         fs::create_directories(dir);
         full = save("aio", core::Features::all(), 1);
+        normal = save("aio_color_albedo_normal", core::Features{true, true, true, false}, 4);
         albedo = save("aio_color_albedo", core::Features{true, true, false, false}, 2);
         colour = save("aio_color", core::Features{}, 3);
         setenv("SPECDEN_MODELS", dir.c_str(), 1);
@@ -57,13 +58,19 @@ Options fp32()
     return o;
 }
 
+/// The fixture's channels `order`: 0-2 colour, 3-5 albedo, 6-8 normal, 9 depth.
+OIIO::ImageBuf some_channels(const std::vector<int>& order)
+{
+    const OIIO::ImageBuf src(fixture);
+    return OIIO::ImageBufAlgo::channels(src, int(order.size()), order);
+}
+
 /// The fixture's first `n` channels: 3 colour, 6 + albedo, 9 + normal, 10 + depth.
 OIIO::ImageBuf first_channels(int n)
 {
-    const OIIO::ImageBuf src(fixture);
     std::vector<int> order(static_cast<size_t>(n));
     for (int c = 0; c < n; ++c) order[size_t(c)] = c;
-    return OIIO::ImageBufAlgo::channels(src, n, order);
+    return some_channels(order);
 }
 
 double max_difference(const OIIO::ImageBuf& a, const OIIO::ImageBuf& b)
@@ -82,15 +89,19 @@ TEST_CASE("feature sets: each render runs the richest model it has the AOVs for,
     CHECK(d.inputs() == std::vector<std::string>{"albedo", "normal", "depth"});
 
     struct Case {
-        int channels;
+        std::vector<int> channels;
         std::string model;
         std::vector<std::string> missing;
     };
-    for (const Case& c : {Case{10, models.full, {}}, Case{9, models.albedo, {"depth"}},
-                          Case{6, models.albedo, {"normal", "depth"}},
-                          Case{3, models.colour, {"albedo", "normal", "depth"}}}) {
-        CAPTURE(c.channels);
-        const OIIO::ImageBuf src = first_channels(c.channels);
+    for (const Case& c : {Case{{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, models.full, {}},
+                          Case{{0, 1, 2, 3, 4, 5, 6, 7, 8}, models.normal, {"depth"}},
+                          Case{{0, 1, 2, 3, 4, 5, 9}, models.albedo, {"normal"}},
+                          Case{{0, 1, 2, 3, 4, 5}, models.albedo, {"normal", "depth"}},
+                          Case{{0, 1, 2, 6, 7, 8, 9}, models.colour, {"albedo"}},
+                          Case{{0, 1, 2}, models.colour, {"albedo", "normal", "depth"}}}) {
+        CAPTURE(c.channels.size());
+        CAPTURE(c.model);
+        const OIIO::ImageBuf src = some_channels(c.channels);
         OIIO::ImageBuf out;
         Report report;
         REQUIRE_MESSAGE(d.run(out, src, {}, {}, 0, &report), out.geterror());
@@ -162,13 +173,15 @@ TEST_CASE("feature sets: eval gives each model its row, on the input cut to what
     auto pipeline = load_pipeline(o, {true, true, true});
     const std::vector<MetricRow> rows =
         evaluate(*pipeline, OIIO::ImageBuf(fixture), OIIO::ImageBuf(std::string(SPECDEN_TEST_DATA) + "/glass64_ref.exr"));
-    REQUIRE(rows.size() > 6);
+    REQUIRE(rows.size() > 7);
     CHECK(rows[4].name == "all-in-one");
-    CHECK(rows[5].name == "all-in-one, colour + albedo");
-    CHECK(rows[6].name == "all-in-one, colour only");
+    CHECK(rows[5].name == "all-in-one, colour + albedo + normal");
+    CHECK(rows[6].name == "all-in-one, colour + albedo");
+    CHECK(rows[7].name == "all-in-one, colour only");
     // Different weights, different results.
     CHECK(rows[5].mse != rows[4].mse);
     CHECK(rows[6].mse != rows[5].mse);
+    CHECK(rows[7].mse != rows[6].mse);
 
     // The colour-only row is the colour-only model on the colour alone.
     Options alone = fp32();
@@ -177,7 +190,7 @@ TEST_CASE("feature sets: eval gives each model its row, on the input cut to what
     const MetricRow direct =
         measure_image("colour only", out, OIIO::ImageBuf(std::string(SPECDEN_TEST_DATA) + "/glass64_ref.exr"),
                       pipeline->config());
-    CHECK(direct.mse == doctest::Approx(rows[6].mse).epsilon(1e-6));
+    CHECK(direct.mse == doctest::Approx(rows[7].mse).epsilon(1e-6));
 }
 
 TEST_CASE("feature sets: the command denoises a colour-only file by default, with a note on what was missing")

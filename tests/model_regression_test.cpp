@@ -63,3 +63,44 @@ TEST_CASE("models: the default output keeps the texture the albedo shows, which 
     CHECK_FALSE(mc.detail_corr >= SPECDEN_MIN_TEXTURE_DETAIL_CORR);
     CHECK_FALSE(mc.detail_energy >= SPECDEN_MIN_TEXTURE_DETAIL_ENERGY);
 }
+
+TEST_CASE("models: the default's models for fewer AOVs ship, and each denoises what it is given")
+{
+    // Every reduced set is a row of eval; on the glass crop each must keep the
+    // default's margins, and with albedo the texture of scene 5001 must survive.
+    Options opt;
+    opt.precision = "fp32";
+    auto pipeline = load_pipeline(opt, {true, true, true});
+    const auto& models = pipeline->single_models().filters();
+    REQUIRE(models.size() == 4);  // aio, and colour + albedo + normal, colour + albedo, colour only
+    for (const auto& m : models) REQUIRE(m->model().trained());
+    const std::string dir = SPECDEN_TEST_DATA;
+    const std::vector<MetricRow> glass = evaluate(*pipeline, OIIO::ImageBuf(dir + "/glass64_spp0016.exr"),
+                                                  OIIO::ImageBuf(dir + "/glass64_ref.exr"));
+    const std::vector<MetricRow> grid = evaluate(*pipeline, OIIO::ImageBuf(dir + "/texture64_spp0016.exr"),
+                                                 OIIO::ImageBuf(dir + "/texture64_ref.exr"));
+    const char* names[] = {"all-in-one, colour + albedo + normal", "all-in-one, colour + albedo",
+                           "all-in-one, colour only"};
+    for (int i = 0; i < 3; ++i) {
+        const MetricRow &noisy = glass[0], &row = glass[size_t(5 + i)];
+        const MetricRow &grid_noisy = grid[0], &grid_row = grid[size_t(5 + i)];
+        REQUIRE(row.name == names[i]);
+        MESSAGE(row.name << ": glass PSNR " << row.psnr << " (noisy " << noisy.psnr << "), chroma MSE "
+                         << row.chroma_mse << " (noisy " << noisy.chroma_mse << "); grid PSNR " << grid_row.psnr
+                         << " (noisy " << grid_noisy.psnr << "), detail energy " << grid_row.detail_energy
+                         << ", correlation " << grid_row.detail_corr);
+        CHECK(row.psnr - noisy.psnr >= SPECDEN_MIN_PSNR_GAIN_DB);
+        CHECK(row.chroma_mse * SPECDEN_MIN_CHROMA_FACTOR <= noisy.chroma_mse);
+        if (i < 2) {
+            // The albedo shows the grid: these keep it, by the default's own bounds.
+            CHECK(grid_row.psnr - grid_noisy.psnr >= SPECDEN_MIN_TEXTURE_PSNR_GAIN_DB);
+            CHECK(grid_row.detail_corr >= SPECDEN_MIN_TEXTURE_DETAIL_CORR);
+            CHECK(grid_row.detail_energy >= SPECDEN_MIN_TEXTURE_DETAIL_ENERGY);
+        } else {
+            // Colour alone cannot tell the grid from noise: it gains less (3.3 dB
+            // measured) and the bounds fail it, the visible cost of a missing albedo.
+            CHECK(grid_row.psnr - grid_noisy.psnr >= SPECDEN_MIN_COLOUR_ONLY_TEXTURE_GAIN_DB);
+            CHECK_FALSE(grid_row.detail_corr >= SPECDEN_MIN_TEXTURE_DETAIL_CORR);
+        }
+    }
+}

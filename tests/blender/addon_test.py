@@ -93,14 +93,28 @@ p_world, p_camera = psnr(world, ref["color"], exposure), psnr(camera, ref["color
 print(f"addon_test: normals in world space {p_world:.2f} dB, in camera space {p_camera:.2f} dB")
 check(abs(p_camera - p_out) < 1e-6, "the operator uses camera-space normals")
 
-# Missing passes: a clear report naming them and where to turn them on.
+# Without the passes the default still denoises (its colour-only model), and says
+# which passes would improve it; a mode that needs them names them.
 s.view_layers[0].cycles.denoising_store_passes = False
 bpy.ops.render.render()
+result = bpy.ops.specden.denoise()
+check(result == {"FINISHED"}, f"without the passes the default denoises ({result})")
+bare_path = os.path.join(OUT, "bare.exr")
+bpy.data.images["Render Result"].save_render(bare_path, scene=s)
+bare_rgb, _, lacking = mod._denoise_file(bpy.context, bare_path, "ViewLayer", s.camera)
+check(lacking == ["albedo", "normal", "depth"], f"the passes that would improve it are named ({lacking})")
+check("Denoising Albedo" in passes.improve_hint(lacking) and "Denoising Data" in passes.improve_hint(lacking),
+      f"the notice says where to turn them on: {passes.improve_hint(lacking)}")
+gain = psnr(bare_rgb, ref["color"], exposure) - psnr(passes.read_layer(bare_path, "ViewLayer")["color"],
+                                                     ref["color"], exposure)
+check(gain >= MIN_GAIN_DB, f"without the passes the result gains {gain:+.2f} dB")
+prefs.mode = "srd"
 try:
     bpy.ops.specden.denoise()
-    check(False, "denoising without the passes must fail")
+    check(False, "mode srd without the passes must fail")
 except RuntimeError as e:
     check("Denoising Albedo" in str(e) and "Denoising Data" in str(e), f"missing passes are named: {e}")
+prefs.mode = "single"
 s.view_layers[0].cycles.denoising_store_passes = True
 
 # An animation with "Denoise after render": each frame's file gets a denoised copy.

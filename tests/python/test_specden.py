@@ -129,6 +129,19 @@ def test_a_denoiser_runs_many_frames_and_modes_differ(inputs, merged):
     assert np.abs(mc.run(inputs["color"]) - merged).max() > 0
 
 
+def test_the_default_runs_on_colour_alone_and_on_colour_with_albedo(inputs, merged):
+    d = specden.Denoiser(precision="fp32")
+    assert d.required_inputs == []
+    assert specden.Denoiser(mode="srd").required_inputs == ["albedo", "normal", "depth"]
+    colour_only = d.run(inputs["color"])
+    with_albedo = d.run(inputs["color"], inputs["albedo"])
+    # Three models, three results, each denoised (each nearer its own mean than the input).
+    assert np.abs(colour_only - merged).max() > 0 and np.abs(with_albedo - colour_only).max() > 0
+    for out in (colour_only, with_albedo):
+        assert np.isfinite(out).all()
+        assert np.abs(out - inputs["color"]).mean() > 1e-3
+
+
 def test_wrong_shapes_dtypes_and_sizes_raise_value_error_naming_the_argument(inputs):
     c, a, n, z = inputs["color"], inputs["albedo"], inputs["normal"], inputs["depth"]
     cases = [
