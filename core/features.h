@@ -32,4 +32,16 @@ struct Features {
     }
 };
 
+/// The features in either set, and those in both.
+inline Features either(const Features& a, const Features& b)
+{
+    return {a.color || b.color, a.albedo || b.albedo, a.normal || b.normal, a.depth || b.depth,
+            a.variance || b.variance};
+}
+inline Features both(const Features& a, const Features& b)
+{
+    return {a.color && b.color, a.albedo && b.albedo, a.normal && b.normal, a.depth && b.depth,
+            a.variance && b.variance};
+}
+
 }  // namespace specden::core

@@ -9,11 +9,7 @@ namespace specden::core {
 
 namespace {
 
-bool subset(const Features& a, const Features& b)
-{
-    return (!a.color || b.color) && (!a.albedo || b.albedo) && (!a.normal || b.normal) && (!a.depth || b.depth) &&
-           (!a.variance || b.variance);
-}
+bool subset(const Features& a, const Features& b) { return both(a, b) == a; }
 
 Features minus(const Features& a, const Features& b)
 {
@@ -77,21 +73,14 @@ Features FilterSet::required() const
 {
     if (m_filters.empty()) return Features{true, false, false, false, false};
     Features f = m_filters.back()->model().images_needed();
-    for (const auto& x : m_filters) {
-        const Features n = x->model().images_needed();
-        f = {f.color && n.color, f.albedo && n.albedo, f.normal && n.normal, f.depth && n.depth,
-             f.variance && n.variance};
-    }
+    for (const auto& x : m_filters) f = both(f, x->model().images_needed());
     return f;
 }
 
 Features FilterSet::wanted() const
 {
     Features f{true, false, false, false, false};
-    for (const auto& x : m_filters) {
-        const Features n = x->model().images_needed();
-        f = {true, f.albedo || n.albedo, f.normal || n.normal, f.depth || n.depth, f.variance || n.variance};
-    }
+    for (const auto& x : m_filters) f = either(f, x->model().images_needed());
     return f;
 }
 

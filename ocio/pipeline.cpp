@@ -108,20 +108,14 @@ std::vector<const core::UNetFilter*> Pipeline::filters() const
 core::Features Pipeline::required_features() const
 {
     core::Features f{true, false, false, false, false};
-    for (const core::FilterSet* set : {&m_srd, &m_mc, &m_single, &m_fast}) {
-        const core::Features n = set->required();
-        f = {true, f.albedo || n.albedo, f.normal || n.normal, f.depth || n.depth, f.variance || n.variance};
-    }
+    for (const core::FilterSet* set : {&m_srd, &m_mc, &m_single, &m_fast}) f = core::either(f, set->required());
     return f;
 }
 
 core::Features Pipeline::wanted_features() const
 {
     core::Features f{true, false, false, false, false};
-    for (const core::FilterSet* set : {&m_srd, &m_mc, &m_single, &m_fast}) {
-        const core::Features n = set->wanted();
-        f = {true, f.albedo || n.albedo, f.normal || n.normal, f.depth || n.depth, f.variance || n.variance};
-    }
+    for (const core::FilterSet* set : {&m_srd, &m_mc, &m_single, &m_fast}) f = core::either(f, set->wanted());
     return f;
 }
 
@@ -132,9 +126,7 @@ core::FilterReport Pipeline::execute(core::FilterSet& set, const char* name, Mod
     if (set.empty()) SPECDEN_ERROR("mode ", name_of(mode), " needs the ", name, " model, which was not loaded");
     const core::FilterSet::Choice choice = set.choose(core::features_present(in));
     if (set.filters().size() > 1) report.choices.emplace_back(name, choice.why);
-    const core::Features& m = choice.missing;
-    report.missing = {false, report.missing.albedo || m.albedo, report.missing.normal || m.normal,
-                      report.missing.depth || m.depth, report.missing.variance || m.variance};
+    report.missing = core::either(report.missing, choice.missing);
     const Progress& tell = progress ? progress : m_progress;
     core::TileProgress tiles;
     if (tell) tiles = [&tell, name](int done, int total) { return tell(name, done, total); };
