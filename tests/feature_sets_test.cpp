@@ -12,6 +12,7 @@
 #include <doctest/doctest.h>
 
 #include <cstdlib>
+#include <unistd.h>
 #include <filesystem>
 
 using namespace specden;
@@ -25,7 +26,8 @@ const std::string fixture = std::string(SPECDEN_TEST_DATA) + "/glass64_spp0016.e
 /// (found first through $SPECDEN_MODELS while it lives; there is no colour + albedo
 /// + depth model, so that input must fall back to colour + albedo).
 struct ModelsFolder {
-    fs::path dir = fs::temp_directory_path() / "specden_feature_sets";
+    // One folder per process: ctest runs the cases in parallel.
+    fs::path dir = fs::temp_directory_path() / ("specden_feature_sets_" + std::to_string(::getpid()));
     std::string full, normal, albedo, colour;
 
     ModelsFolder()
@@ -146,7 +148,7 @@ TEST_CASE("feature sets: the colour-only model keeps a grey render grey, by the 
     CHECK(spread <= 1e-6 * largest);
 }
 
-TEST_CASE("feature sets: an AOV the caller names must be there; a named model runs alone")
+TEST_CASE("feature sets: an AOV the caller names must be there, and a named model runs alone")
 {
     const ModelsFolder models;
     // Named channels that the render lacks are an error, not a quiet fallback.
