@@ -119,10 +119,12 @@ TEST_CASE("variance: a model widened to the feature computes what the model did,
           std::pair{with_albedo.with_features(core::Features{}), &colour_only}}) {
         CHECK(narrowed.features() == original->features());
         CHECK(narrowed.weights().meta("provenance").find("dropped") != std::string::npos);
-        for (const auto& [key, t] : original->weights().tensors) {
+        for (const auto& entry : original->weights().tensors) {
+            // Not a structured binding: clang refuses one captured by CAPTURE's lambda.
+            const std::string& key = entry.first;
             CAPTURE(key);
-            REQUIRE(narrowed.weights().tensors.at(key).shape == t.shape);
-            CHECK(narrowed.weights().tensors.at(key).values == t.values);
+            REQUIRE(narrowed.weights().tensors.at(key).shape == entry.second.shape);
+            CHECK(narrowed.weights().tensors.at(key).values == entry.second.values);
         }
     }
     CHECK_THROWS_WITH_AS(wide.with_features(core::Features{false, true, false, false}),
