@@ -69,13 +69,13 @@ struct Reference {
     }
 };
 
-/// Metrics of one linear RGB image against the reference.
+/// Metrics of one linear RGB image against the reference; `a` is its display image,
+/// computed once by the caller (the report keeps it as the picture).
 MetricRow measure(const std::string& section, const std::string& name, std::vector<float>& rgb,
-                  const Reference& ref, const ocio::YuvTransform& split)
+                  const std::vector<float>& a, const Reference& ref, const ocio::YuvTransform& split)
 {
     const int w = ref.w, h = ref.h;
     const ImageView img = ImageView::packed(rgb.data(), w, h, 3);
-    const std::vector<float> a = core::display_from_linear(img, ref.exposure);
     const std::vector<float> yuv = ref.to_yuv(a, split);
     MetricRow r;
     r.section = section;
@@ -225,10 +225,12 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
     std::vector<float> srd_color_mc_l = swap(yuv, srd, mc, w, h);
     if (pictures) *pictures = EvalPictures{w, h, {}};
     auto row = [&](const char* section, const char* name, std::vector<float>& img) {
+        std::vector<float> display =
+            core::display_from_linear(ImageView::packed(img.data(), w, h, 3), reference.exposure);
+        MetricRow r = measure(section, name, img, display, reference, split);
         if (pictures && std::string(section) != "b" && std::string(section) != "c")
-            pictures->images.emplace_back(
-                name, core::display_from_linear(ImageView::packed(img.data(), w, h, 3), reference.exposure));
-        return measure(section, name, img, reference, split);
+            pictures->images.emplace_back(name, std::move(display));
+        return r;
     };
     std::vector<MetricRow> rows{row("", "noisy input", p.color), row("a", "SRd", srd), row("a", "MC", mc),
                                 row("a", "merged", merged)};
@@ -263,7 +265,9 @@ MetricRow measure_image(const std::string& name, const OIIO::ImageBuf& image, co
     const int w = p.roi.width(), h = p.roi.height();
     const ocio::YuvTransform split(config, "lin_rec709", "yuv_bt709");
     const Reference reference(r.color, nullptr, w, h, split);
-    return measure("", name, p.color, reference, split);
+    return measure("", name, p.color,
+                   core::display_from_linear(ImageView::packed(p.color.data(), w, h, 3), reference.exposure),
+                   reference, split);
 }
 
 std::vector<EvalCase> find_eval_cases(const std::string& dir, const std::string& scenes,
