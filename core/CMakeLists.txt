@@ -8,6 +8,7 @@ add_library(specden_core STATIC
   engine.cpp
   features.cpp
   filter_set.cpp
+  grey_gate.cpp
   image_stats.cpp
   input_process.cpp
   json_fields.cpp

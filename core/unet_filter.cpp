@@ -3,6 +3,7 @@
 
 #include "demodulation.h"
 #include "error.h"
+#include "grey_gate.h"
 
 #include <chrono>
 #include <cmath>
@@ -64,6 +65,7 @@ std::string FilterReport::summary() const
       << " (overlap " << overlap_px << " px), arena " << (arena_bytes >> 20) << " MiB";
     if (demodulated) s << ", colour demodulated by the albedo";
     if (passes > 1) s << ", averaged over " << passes << " rotations of R, G, B";
+    if (grey_gated_pixels > 0) s << ", grey gate on " << grey_gated_pixels << " pixels without colour around them";
     if (!precision_probe.empty()) s << "\n  " << precision_probe;
     for (const std::string& k : kernels)
         s << "\n  " << k;
@@ -215,6 +217,10 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
             for (int x = 0; x < width; ++x)
                 for (int c = 0; c < 3; ++c) dst.at(x, y)[c] /= float(passes);
     if (m_model.demodulates()) remodulate(dst, in.albedo);
+    // After the rotations too: they make a wholly grey input grey, the gate also a
+    // grey region beside coloured ones. A kernel-predicting network is grey already.
+    if (m_options.keep_grey && !m_model.net().kernel_predicting())
+        report.grey_gated_pixels = apply_grey_gate(in.color, dst);
     if (!staging.empty())
         for (int y = 0; y < height; ++y)
             for (int x = 0; x < width; ++x)

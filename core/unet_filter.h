@@ -31,6 +31,10 @@ struct FilterOptions {
     /// Average the network over the three cyclic rotations of R, G, B (three times
     /// the cost): equal input channels then give exactly equal output channels.
     bool rotate_channels = false;
+    /// Where the input's colour window is exactly grey, make the output grey
+    /// (grey_gate.h): equal channels stay equal in one pass. Off only to measure
+    /// what the network itself does.
+    bool keep_grey = true;
     /// Called after each tile; long runs show it, and it may cancel them.
     TileProgress progress;
 };
@@ -40,6 +44,7 @@ struct FilterReport {
     float exposure = 1.f;
     bool demodulated = false;  ///< the network saw colour ÷ albedo
     int passes = 1;            ///< 3 with rotate_channels
+    int64_t grey_gated_pixels = 0;  ///< output pixels whose chroma the grey gate reduced
     std::string precision_probe;  ///< with Precision::Auto: what was measured and chosen
     double build_seconds = 0;  ///< building and allocating the network (0 when kept from the last run)
     double run_seconds = 0;    ///< the whole execute(), build included

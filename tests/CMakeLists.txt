@@ -11,6 +11,7 @@ add_executable(specden_tests
   feature_sets_test.cpp
   demodulation_test.cpp
   grey_test.cpp
+  grey_gate_test.cpp
   kernel_filter_test.cpp
   kernel_network_test.cpp
   layers_test.cpp

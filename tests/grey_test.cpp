@@ -85,9 +85,8 @@ TEST_CASE("grey: an input with R = G = B and a grey albedo comes out with little
     make_grey(src, "Albedo.R", "Albedo.G", "Albedo.B");
     REQUIRE(channel_spread(src).mean < 1e-3);  // grey in
 
-    // The default (symmetric: the all-in-one network averaged over the rotations of
-    // R, G, B) keeps a grey input grey up to float rounding, whatever the weights,
-    // and so does the merge (SRd symmetric): the issue's target is mean 0.01, 99th
+    // The default keeps a grey input grey up to float rounding, whatever the
+    // weights, and so does the merge: the issue's target is mean 0.01, 99th
     // percentile 0.05.
     OIIO::ImageBuf out;
     REQUIRE_MESSAGE(denoise(out, src, {}, fp32()), out.geterror());
@@ -102,19 +101,19 @@ TEST_CASE("grey: an input with R = G = B and a grey albedo comes out with little
     CHECK(channel_spread(merged_out).mean < 1e-4);
     CHECK(channel_spread(merged_out).p99 < 1e-3);
 
-    // One pass of the shipped network invents some colour on this dark, glassy crop
-    // (measured: the all-in-one mean 0.146, p99 0.50; SRd 0.100, 0.303), and an
-    // untrained network far more (mean 6.0); the bound sits between, and symmetry
-    // makes even the untrained network grey.
+    // One pass is grey too: the grey gate (core/grey_gate.h) takes the chroma out
+    // wherever the input window has none. Without it one pass of the shipped network
+    // invented some colour on this dark, glassy crop (mean 0.146, p99 0.50) and an
+    // untrained network far more (mean 6.0); grey_gate_test.cpp shows that still.
     OIIO::ImageBuf one_pass;
     REQUIRE(denoise(one_pass, src, {}, fp32({}, 0)));
     MESSAGE("one pass: spread mean ", channel_spread(one_pass).mean, ", p99 ", channel_spread(one_pass).p99);
-    CHECK_FALSE(channel_spread(one_pass).mean < 1e-4);
-    CHECK(channel_spread(one_pass).mean < 0.5);
+    CHECK(channel_spread(one_pass).mean < 1e-4);
+    CHECK(channel_spread(one_pass).p99 < 1e-3);
     OIIO::ImageBuf invented;
     REQUIRE(denoise(invented, src, {}, fp32(untrained_model(), 0)));
     MESSAGE("untrained, one pass: spread mean ", channel_spread(invented).mean);
-    CHECK_FALSE(channel_spread(invented).mean < 0.5);
+    CHECK(channel_spread(invented).mean < 1e-4);
     // (Mode srd: in a merge, pixels where an untrained SRd's luminance is near 0
     // fall back to mc's colour.)
     Options symmetric = fp32(untrained_model(), 1);

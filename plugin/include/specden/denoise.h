@@ -88,10 +88,11 @@ struct Options {
     /// "<layer>.R", "<layer>.G", "<layer>.B" and the input's RGB is kept.
     std::string layer;
     /// Run the colour network over the three cyclic rotations of R, G, B and average
-    /// the results turned back: a grey input (R = G = B) then comes out exactly grey.
-    /// Costs three times the colour network (SRd in the merge: 1.7x the merge), and
-    /// gains quality too (see the README's Results). -1 (default): on in every mode
-    /// but "fast", whose point is speed; 0: off; 1: on.
+    /// the results turned back: an ensemble that estimates colour better (see the
+    /// README's Results) at three times the colour network's cost (SRd in the merge:
+    /// 1.7x the merge). A grey input (R = G = B) comes out exactly grey either way
+    /// (the grey gate). -1 (default): on in every mode but "fast", whose point is
+    /// speed; 0: off; 1: on.
     int symmetric = -1;
     /// Progress and cancellation for every run (see Progress).
     Progress progress;
