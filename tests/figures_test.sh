@@ -9,7 +9,7 @@ trap 'rm -rf "$tmp"' EXIT
 cd "$source"
 bash scripts/make_figures.sh "$tmp" "$specden" > /dev/null
 status=0
-for f in glass_noisy glass_srd glass_mc glass_merged glass_ref glass \
+for f in glass_noisy glass_srd glass_mc glass_merged glass_single glass_ref glass \
          texture_noisy texture_merged texture_single texture_ref texture_albedo texture; do
   rc=0
   idiff -fail 0.02 -failpercent 0.5 -warn 0.004 "docs/figures/$f.png" "$tmp/$f.png" > "$tmp/$f.diff" || rc=$?

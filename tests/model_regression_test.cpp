@@ -38,6 +38,32 @@ TEST_CASE("models: the shipped models beat the noisy input by the stated margins
     CHECK(single.chroma_mse * SPECDEN_MIN_CHROMA_FACTOR <= noisy.chroma_mse);
 }
 
+TEST_CASE("models: against the truth inside the glass sphere, the default does not shift colour more than the noise")
+{
+    // The glass crop of validation scene 1014 with a second, independent reference
+    // (ref_b, seed 8801): the noise-corrected error and the colour shift (chroma MSE
+    // after a sigma = 4 px blur) estimate the error against the truth, not against
+    // the reference's own speckle. Measured (fp32): the default trained with the mix
+    // had MSE 495 and a colour shift 1.13x the noisy input's, worse than the input;
+    // the shipped default (squared error) 430 and 0.918x. The bounds fail the first.
+    Options opt;
+    opt.precision = "fp32";
+    auto pipeline = load_pipeline(opt, {true, true, true});
+    const std::string dir = SPECDEN_TEST_DATA;
+    const OIIO::ImageBuf ref_b(dir + "/glass64_ref_b.exr");
+    const std::vector<MetricRow> rows = evaluate(*pipeline, OIIO::ImageBuf(dir + "/glass64_spp0016.exr"),
+                                                 OIIO::ImageBuf(dir + "/glass64_ref.exr"), {}, 0, &ref_b);
+    const MetricRow &noisy = rows[0], &single = rows[4];
+    REQUIRE(single.name == "all-in-one");
+    REQUIRE(single.truth.images == 1);
+    const double shift_ratio = single.truth.colour_shift / noisy.truth.colour_shift;
+    MESSAGE("glass, against the truth: all-in-one MSE " << single.truth.mse << ", colour shift "
+                                                        << single.truth.colour_shift << " = " << shift_ratio
+                                                        << "x the noisy input's");
+    CHECK(single.truth.mse <= SPECDEN_MAX_GLASS_TRUTH_MSE);
+    CHECK(shift_ratio <= SPECDEN_MAX_GLASS_SHIFT_RATIO);
+}
+
 TEST_CASE("models: the default output keeps the texture the albedo shows, which colour alone loses")
 {
     // A grid wall from our own textured validation scene 5001 (never trained on),

@@ -61,17 +61,19 @@ def test_equals_the_cpp_library_on_the_fixture(inputs, merged):
     assert np.abs(merged - inputs["color"]).mean() > 1e-3  # it denoised
 
 
-def test_symmetric_keeps_grey_and_can_be_turned_off(inputs):
+def test_grey_stays_grey_and_symmetric_can_be_turned_off(inputs):
     grey = dict(inputs)
     y = inputs["color"] @ np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
     grey["color"] = np.repeat(y[..., None], 3, axis=2)
     grey["albedo"] = np.repeat(inputs["albedo"].mean(axis=2, keepdims=True), 3, axis=2)
-    out = specden.denoise(**grey, mode="srd", precision="fp32")  # default: symmetric
-    spread = (out.max(axis=2) - out.min(axis=2)) / np.maximum(np.abs(out.mean(axis=2)), 1e-3)
-    assert spread.max() < 1e-4
-    one_pass = specden.denoise(**grey, mode="srd", precision="fp32", symmetric=False)
-    spread = (one_pass.max(axis=2) - one_pass.min(axis=2)) / np.maximum(np.abs(one_pass.mean(axis=2)), 1e-3)
-    assert spread.mean() > 1e-2
+    for symmetric in (None, False):  # the default (the rotation average) and one pass (the grey gate)
+        out = specden.denoise(**grey, mode="srd", precision="fp32", symmetric=symmetric)
+        spread = (out.max(axis=2) - out.min(axis=2)) / np.maximum(np.abs(out.mean(axis=2)), 1e-3)
+        assert spread.max() < 1e-4
+    # On a coloured input the option changes the result: one pass, not the average of three.
+    averaged = specden.denoise(**inputs, mode="srd", precision="fp32")
+    one_pass = specden.denoise(**inputs, mode="srd", precision="fp32", symmetric=False)
+    assert np.abs(averaged - one_pass).mean() > 1e-3 * np.abs(averaged).mean()
 
 
 def test_variance_with_spp_equals_the_command_on_the_whole_file(inputs):
