@@ -56,16 +56,20 @@ int64_t apply_grey_gate(const ImageView& input, const ImageView& output, const G
         SPECDEN_ERROR("grey gate: input ", input.width, "x", input.height, "x", input.channels,
                       " and output ", output.width, "x", output.height, "x", output.channels, " do not match");
     const int w = input.width, h = input.height;
-    std::vector<int> chromatic(size_t(w) * h), grey(size_t(w) * h);
+    // A spectral render is chromatic everywhere: find that with one scan and no
+    // allocation, and build the window planes only when there is something to gate.
     bool all_chromatic = true;
+    for (int y = 0; y < h && all_chromatic; ++y)
+        for (int x = 0; x < w && all_chromatic; ++x)
+            all_chromatic = classify_pixel(input.at(x, y)) == PixelColour::Chromatic;
+    if (all_chromatic) return 0;
+    std::vector<int> chromatic(size_t(w) * h), grey(size_t(w) * h);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const PixelColour c = classify_pixel(input.at(x, y));
             chromatic[size_t(y) * w + x] = c == PixelColour::Chromatic;
             grey[size_t(y) * w + x] = c == PixelColour::Grey;
-            all_chromatic &= c == PixelColour::Chromatic;
         }
-    if (all_chromatic) return 0;  // the usual spectral render: nothing to gate
     const std::vector<int> c_count = window_counts(chromatic, w, h, gate.radius_px);
     const std::vector<int> g_count = window_counts(grey, w, h, gate.radius_px);
     const float share = std::max(1e-3f, gate.full_colour_share);
