@@ -174,12 +174,16 @@ TEST_CASE("losses: gradients match finite differences in double, MS-SSIM include
     for (LossKind kind : {LossKind::Mix, LossKind::L1, LossKind::L2, LossKind::LumaChroma, LossKind::MixLumaChroma})
     for (double detail : {0.0, 0.7}) {
         const std::string loss_name = core::train::name_of(kind);
+        // The colour-shift term rides along with the detail term, so each is checked
+        // with every kind without doubling the cases.
+        const double shift = detail > 0 ? 3.0 : 0.0;
         CAPTURE(loss_name);
         CAPTURE(detail);
         core::train::LossOptions o;
         o.kind = kind;
         o.luma_weight = 2.0;
         o.detail_weight = detail;
+        o.colour_shift_weight = shift;
         const double loss = core::train::loss_and_gradient(o, x.data(), y.data(), batch, h, w, grad.data());
         CHECK(loss > 0);
         // In double, eps 1e-6: truncation ~1e-12; L1 kinks only where x == y exactly.
@@ -242,6 +246,48 @@ TEST_CASE("losses: the detail term charges softened texture, not a smooth error 
     const double smooth_detail = loss(with_detail, smooth) - loss(plain, smooth);
     CHECK(blur_detail > 4 * smooth_detail);
     CHECK(loss(with_detail, target) == doctest::Approx(0.0));
+}
+
+TEST_CASE("losses: the colour-shift term charges a wide hue shift, not speckle or a luminance error of the same size")
+{
+    // A flat beige target and three outputs with the same L2 error: a wide chroma bump
+    // (a blotch), per-pixel chroma speckle, and the same bump on luminance alone.
+    const int h = 48, w = 48;
+    const size_t plane = size_t(h) * w;
+    core::train::LossOptions plain, with_shift;
+    plain.kind = with_shift.kind = core::train::LossKind::L2;
+    with_shift.colour_shift_weight = 1.0;
+    const auto& m = plain.yuv_from_rgb;
+    std::vector<double> target(3 * plane), blotch(3 * plane), speckle(3 * plane), luma(3 * plane);
+    const double beige[3] = {0.6, 0.5, 0.35};
+    // RGB directions of +V (R - G at constant Y) and of +Y (grey).
+    const double v_dir[3] = {1.0, -m[0] / m[1], 0.0}, y_dir[3] = {1.0, 1.0, 1.0};
+    uint32_t state = 7;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            const double bump = 0.05 * std::exp(-((x - 24.0) * (x - 24.0) + (y - 24.0) * (y - 24.0)) / 200.0);
+            state = state * 1664525u + 1013904223u;
+            const double sign = (state >> 31) ? 1.0 : -1.0;
+            for (int c = 0; c < 3; ++c) {
+                target[c * plane + i] = beige[c];
+                blotch[c * plane + i] = beige[c] + bump * v_dir[c];
+                speckle[c * plane + i] = beige[c] + sign * bump * v_dir[c];
+                luma[c * plane + i] = beige[c] + bump * y_dir[c];
+            }
+        }
+    auto loss = [&](const core::train::LossOptions& o, const std::vector<double>& x) {
+        return core::train::loss_and_gradient<double>(o, x.data(), target.data(), 1, h, w, nullptr);
+    };
+    CHECK(loss(plain, blotch) == doctest::Approx(loss(plain, speckle)).epsilon(1e-9));
+    const double blotch_shift = loss(with_shift, blotch) - loss(plain, blotch);
+    const double speckle_shift = loss(with_shift, speckle) - loss(plain, speckle);
+    const double luma_shift = loss(with_shift, luma) - loss(plain, luma);
+    CHECK(blotch_shift > 20 * speckle_shift);
+    // Y has no U, V: a luminance error, however wide, costs the term nothing.
+    CHECK(std::fabs(luma_shift) < 1e-12);
+    CHECK(blotch_shift > 0.1 * loss(plain, blotch));
+    CHECK(loss(with_shift, target) == doctest::Approx(0.0));
 }
 
 TEST_CASE("losses: the vectorised float MS-SSIM equals the double reference")

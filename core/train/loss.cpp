@@ -352,6 +352,39 @@ double detail_l1(const LossOptions& o, const T* x, const T* y, int batch, int he
     return k * sum;
 }
 
+/// colour_shift_weight * mean over U, V of (G(U(x) - U(y)))^2 with G the sigma-4 Gaussian
+/// (zero padding); adds its gradient 2 k G(G(dU)) back through the matrix rows of U, V.
+template <class T>
+double colour_shift_l2(const LossOptions& o, const T* x, const T* y, int batch, int height, int width, T* grad)
+{
+    const size_t plane = size_t(height) * width;
+    const auto& m = o.yuv_from_rgb;
+    static const std::vector<T> g = gaussian<T>(4.0);
+    static thread_local std::vector<T> diff, blurred, tmp, back;
+    diff.resize(plane);
+    const double k = o.colour_shift_weight / double(2 * batch * plane);
+    double sum = 0;
+    for (int b = 0; b < batch; ++b) {
+        const T *x0 = x + size_t(b) * 3 * plane, *y0 = y + size_t(b) * 3 * plane;
+        T* g0 = grad ? grad + size_t(b) * 3 * plane : nullptr;
+        for (int r = 1; r < 3; ++r) {
+            const double* row = m.data() + 3 * r;
+            for (size_t i = 0; i < plane; ++i)
+                diff[i] = T(row[0] * (double(x0[i]) - y0[i]) + row[1] * (double(x0[plane + i]) - y0[plane + i]) +
+                            row[2] * (double(x0[2 * plane + i]) - y0[2 * plane + i]));
+            blur(g, diff, blurred, tmp, height, width);
+            for (size_t i = 0; i < plane; ++i) sum += double(blurred[i]) * blurred[i];
+            if (!g0) continue;
+            blur(g, blurred, back, tmp, height, width);
+            for (size_t i = 0; i < plane; ++i) {
+                const double d = 2 * k * back[i];
+                for (int c = 0; c < 3; ++c) g0[c * plane + i] += T(d * row[c]);
+            }
+        }
+    }
+    return k * sum;
+}
+
 /// The kind's own loss; adds its gradient to `grad` (already zeroed).
 template <class T>
 double loss_without_detail(const LossOptions& o, const T* x, const T* y, int batch, int height, int width,
@@ -436,6 +469,8 @@ double loss_and_gradient(const LossOptions& o, const T* x, const T* y, int batch
     double loss = loss_without_detail(o, x, y, batch, height, width, grad);
     if (o.detail_weight > 0)
         loss += detail_l1(o, x, y, batch, height, width, grad);
+    if (o.colour_shift_weight > 0)
+        loss += colour_shift_l2(o, x, y, batch, height, width, grad);
     return loss;
 }
 

@@ -30,6 +30,12 @@ struct LossOptions {
     /// L1 and MS-SSIM let a network trade fine texture for less noise; this term
     /// charges for every edge that is softened or invented. 0: off.
     double detail_weight = 0.0;
+    /// Weight of a colour-shift term added to any kind: the squared error of U and V
+    /// after a Gaussian blur (sigma = 4 px), eval's colour-shift column. A per-pixel
+    /// loss spends its capacity on speckle; blotches and hue shifts 10-40 px wide are a
+    /// small share of it, yet they are what a person sees. Squared, so that a noisy
+    /// target's mean stays its minimiser. 0: off.
+    double colour_shift_weight = 0.0;
     /// Row-major YUV-from-RGB matrix for LumaChroma; BT.709 until the caller sets it.
     std::array<double, 9> yuv_from_rgb = {0.2126,   0.7152,    0.0722,    -0.114572, -0.385428,
                                           0.5,      0.5,       -0.454153, -0.045847};

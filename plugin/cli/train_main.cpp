@@ -105,6 +105,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("--loss NAME").help("mix (0.84 MS-SSIM + 0.16 L1), l1, l2, luma-chroma or mix-luma-chroma (mix on Y, U, V)").defaultval("mix");
     ap.arg("--luma-weight W").dest("luma_weight").help("luma-chroma, mix-luma-chroma: weight of Y").defaultval(1.0f);
     ap.arg("--chroma-weight W").dest("chroma_weight").help("luma-chroma, mix-luma-chroma: weight of U, V").defaultval(1.0f);
+    ap.arg("--colour-shift-weight W").dest("colour_shift_weight").help("Adds W times the squared error of U, V after a sigma-4 blur (eval's colour shift): charges blotches and hue shifts (default 0: off)").defaultval(0.0f);
     ap.arg("--detail-weight W").dest("detail_weight").help("Adds W times an L1 on the high-pass of luminance (Y minus its sigma-2 blur): charges softened texture (default 0: off)").defaultval(0.0f);
     ap.arg("--steps N").help("Optimiser steps").defaultval(1000);
     ap.arg("--batch N").help("Crops per step").defaultval(8);
@@ -201,14 +202,19 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     to.loss.detail_weight = ap["detail_weight"].get<float>();
     if (!(to.loss.detail_weight >= 0))
         SPECDEN_ERROR("--detail-weight ", to.loss.detail_weight, ": must be 0 or more");
+    to.loss.colour_shift_weight = ap["colour_shift_weight"].get<float>();
+    if (!(to.loss.colour_shift_weight >= 0))
+        SPECDEN_ERROR("--colour-shift-weight ", to.loss.colour_shift_weight, ": must be 0 or more");
     // The loss as the log and the model's provenance name it: kind, weights and terms.
     std::string loss_text = core::train::name_of(to.loss.kind);
     if (to.loss.kind == core::train::LossKind::LumaChroma || to.loss.kind == core::train::LossKind::MixLumaChroma)
         loss_text += OIIO::Strutil::fmt::format(" (Y {:g}, U V {:g})", to.loss.luma_weight, to.loss.chroma_weight);
     if (to.loss.detail_weight > 0)
         loss_text += OIIO::Strutil::fmt::format(" + {:g} detail L1", to.loss.detail_weight);
+    if (to.loss.colour_shift_weight > 0)
+        loss_text += OIIO::Strutil::fmt::format(" + {:g} colour shift L2", to.loss.colour_shift_weight);
     if (to.loss.kind == core::train::LossKind::LumaChroma || to.loss.kind == core::train::LossKind::MixLumaChroma ||
-        to.loss.detail_weight > 0)
+        to.loss.detail_weight > 0 || to.loss.colour_shift_weight > 0)
         to.loss.yuv_from_rgb = yuv_matrix(ap["ocio"].get(), "lin_rec709", "yuv_bt709");
     const int64_t steps = ap["steps"].get<int>();
     to.adam.learning_rate = ap["lr"].get<float>();
