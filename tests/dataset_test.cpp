@@ -5,8 +5,10 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <fstream>
 
 using namespace specden;
@@ -139,4 +141,70 @@ TEST_CASE("dataset: grey scenes train towards an achromatic target, other scenes
     }
     CHECK(grey_crops > 0);
     CHECK(coloured_crops > 0);
+}
+
+TEST_CASE("dataset: realisations are found beside a scene and in realisation folders, and a scene weighs the same")
+{
+    // scene_1 has three realisations at 16 spp (its own, seed 2 beside it, seed 3 in a
+    // separate folder), scene_2 only its own. The crops cover the whole 64x64 image, so
+    // the sum of a crop's colour (unchanged by flips, transposes and channel
+    // permutations) names the file it came from.
+    const fs::path root = make_dataset("specden_dataset_realisations");
+    const fs::path data(SPECDEN_TEST_DATA), extra = root.string() + "_extra";
+    fs::remove_all(extra);
+    fs::create_directories(extra / "scene_1");
+    fs::copy_file(data / "grey64_spp0016.exr", root / "scene_1" / "spp0016_seed2.exr");
+    fs::copy_file(data / "texture64_spp0016.exr", extra / "scene_1" / "spp0016_seed3.exr");
+    // A realisation at another spp is not one of this spp's.
+    fs::copy_file(data / "texture64_spp0016.exr", root / "scene_2" / "spp0064_seed2.exr");
+    DatasetOptions o;
+    o.dirs = {root.string()};
+    o.realisation_dirs = {extra.string()};
+    Dataset d(o);
+    CHECK(d.scene_count() == 2);
+    CHECK(d.image_count() == 4);
+    CHECK(d.realisation_count() == 2);
+
+    std::map<long long, int> by_sum;  // colour sum (rounded) -> crops
+    const int draws = 400;
+    for (int64_t step = 0; step < draws; ++step) {
+        core::train::TrainCrop c;
+        d.sample(step, 0, 64, c);
+        double sum = 0;
+        for (float v : c.color) sum += v;
+        ++by_sum[std::llround(sum * 1000)];
+    }
+    // Three files: glass64 (the own render of both scenes), grey64 (seed 2), texture64
+    // (seed 3). A scene is drawn first, then a realisation: glass 1/2 + 1/6, the others
+    // 1/6 each. Drawing among the four images alike would give 1/2, 1/4, 1/4.
+    REQUIRE(by_sum.size() == 3);
+    std::vector<int> counts;
+    for (const auto& [sum, n] : by_sum) counts.push_back(n);
+    std::sort(counts.begin(), counts.end());
+    MESSAGE("crops per file: " << counts[0] << ", " << counts[1] << ", " << counts[2] << " of " << draws);
+    CHECK(counts[2] > 0.58 * draws);
+    CHECK(counts[0] > 0.08 * draws);
+    CHECK(counts[1] < 0.23 * draws);
+
+    // The same seed twice for one scene is an error naming both files.
+    fs::copy_file(data / "grey64_spp0016.exr", extra / "scene_1" / "spp0016_seed2.exr");
+    try {
+        Dataset twice(o);
+        FAIL("two realisations with one seed were accepted");
+    } catch (const Error& e) {
+        const std::string m = e.what();
+        CHECK(m.find("seed 2") != std::string::npos);
+        CHECK(m.find((root / "scene_1" / "spp0016_seed2.exr").string()) != std::string::npos);
+        CHECK(m.find((extra / "scene_1" / "spp0016_seed2.exr").string()) != std::string::npos);
+    }
+    // A realisation folder that does not exist is named.
+    o.realisation_dirs = {(root / "missing").string()};
+    try {
+        Dataset missing(o);
+        FAIL("a missing realisation folder was accepted");
+    } catch (const Error& e) {
+        CHECK(std::string(e.what()).find("missing") != std::string::npos);
+    }
+    fs::remove_all(root);
+    fs::remove_all(extra);
 }

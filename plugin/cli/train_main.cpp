@@ -97,6 +97,10 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("--data DIR")
         .help("Dataset folder: scene folders with ref.exr and sppNNNN.exr (repeat for several, e.g. your own renders)")
         .action([&](OIIO::cspan<const char*> a) { data.emplace_back(a[1]); });  // a[0]: the option
+    std::vector<std::string> realisations;
+    ap.arg("--realisations DIR")
+        .help("Folder of further noisy realisations (scene_<id>/sppNNNN_seedK.exr, the same view with another seed; repeat for several): a crop takes one of a scene's at random")
+        .action([&](OIIO::cspan<const char*> a) { realisations.emplace_back(a[1]); });
     ap.arg("--val-scenes LIST").dest("val_scenes").help("Scene ids held out for validation, e.g. 1012-1015").defaultval("");
     ap.arg("--grey-scenes LIST").dest("grey_scenes").help("Scene ids whose target is made achromatic (R = G = B = Y of the reference): the dataset's grey scenes; \"\" for none").defaultval("2000-2999");
     ap.arg("--net NAME").help("srd, balanced, fast, balanced-kernel (kernel-predicting), or a JSON file with a network description").defaultval("srd");
@@ -225,6 +229,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
 
     DatasetOptions dopt;
     dopt.dirs = data;
+    dopt.realisation_dirs = realisations;
     dopt.val_scenes = ap["val_scenes"].get();
     dopt.grey_scenes = ap["grey_scenes"].get();
     dopt.features = initial.features();
@@ -241,8 +246,9 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     Dataset dataset(dopt);
     if (to.crop > dataset.min_size())
         SPECDEN_ERROR("crop ", to.crop, " is larger than the smallest training image (", dataset.min_size(), " px)");
-    std::printf("specden-train: %zu training scenes (%zu grey, target R = G = B = Y) (%zu images), %zu validation images; network %s on %s, loss %s\n",
-                dataset.scene_count(), dataset.grey_scene_count(), dataset.image_count(), dataset.validation_cases().size(),
+    if (dataset.realisation_count() > 0) data_names += OIIO::Strutil::fmt::format(" with {} extra realisations", dataset.realisation_count());
+    std::printf("specden-train: %zu training scenes (%zu grey, target R = G = B = Y) (%zu images, %zu of them extra realisations), %zu validation images; network %s on %s, loss %s\n",
+                dataset.scene_count(), dataset.grey_scene_count(), dataset.image_count(), dataset.realisation_count(), dataset.validation_cases().size(),
                 initial.net().name.c_str(),
                 (initial.features().to_string() + (initial.demodulates() ? " (colour demodulated by albedo)" : "")).c_str(),
                 loss_text.c_str());

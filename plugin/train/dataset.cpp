@@ -7,8 +7,10 @@
 #include "plugin/prepare.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <map>
 #include <random>
+#include <regex>
 
 namespace specden {
 
@@ -22,6 +24,38 @@ void make_achromatic(std::vector<float>& rgb)
         const float y = 0.2126f * rgb[i] + 0.7152f * rgb[i + 1] + 0.0722f * rgb[i + 2];
         rgb[i] = rgb[i + 1] = rgb[i + 2] = y;
     }
+}
+
+/// The realisations of `c` (its scene at its spp, other seeds): sppNNNN_seedK.exr in
+/// its own folder and in `dirs`/<scene>/, in seed order.
+std::vector<std::string> find_realisations(const EvalCase& c, const std::vector<std::string>& dirs)
+{
+    namespace fs = std::filesystem;
+    std::vector<fs::path> folders{fs::path(c.ref_path).parent_path()};
+    for (const std::string& d : dirs) {
+        if (!fs::is_directory(d))
+            SPECDEN_ERROR(d, ": not a folder (--realisations)");
+        folders.push_back(fs::path(d) / c.scene);
+    }
+    const std::regex name("spp0*(\\d+)_seed(\\d+)\\.exr");
+    std::vector<std::pair<int, std::string>> found;
+    for (const fs::path& folder : folders) {
+        if (!fs::is_directory(folder)) continue;
+        for (const auto& f : fs::directory_iterator(folder)) {
+            std::smatch m;
+            const std::string file = f.path().filename().string();
+            if (std::regex_match(file, m, name) && std::stoi(m[1]) == c.spp)
+                found.emplace_back(std::stoi(m[2]), f.path().string());
+        }
+    }
+    std::sort(found.begin(), found.end());
+    for (size_t i = 1; i < found.size(); ++i)
+        if (found[i].first == found[i - 1].first)
+            SPECDEN_ERROR("scene ", c.scene, " has two realisations with seed ", found[i].first, ": ",
+                          found[i - 1].second, " and ", found[i].second);
+    std::vector<std::string> paths;
+    for (auto& [seed, path] : found) paths.push_back(std::move(path));
+    return paths;
 }
 
 }  // namespace
@@ -56,42 +90,49 @@ Dataset::Dataset(const DatasetOptions& options) : m_options(options)
             exposures[c.ref_path] = core::auto_exposure(
                 core::ImageView::packed(m_references.back()->data(), r.roi.width(), r.roi.height(), 3));
         }
-        OIIO::ImageBuf noisy(c.noisy_path);
-        core::Features needed = options.features;
-        needed.albedo |= options.demodulate;
-        Prepared p = prepare_denoise(noisy, options.channels, needed, {});
-        SceneImage img;
-        img.scene = c.scene;
-        img.path = c.noisy_path;
-        img.spp = c.spp;
-        img.width = p.roi.width();
-        img.height = p.roi.height();
-        if (refs[c.ref_path]->size() != size_t(img.width) * img.height * 3)
-            SPECDEN_ERROR(c.ref_path, ": reference size differs from ", c.noisy_path);
-        img.color = std::move(p.color);
-        img.albedo = std::move(p.albedo);
-        img.normal = std::move(p.normal);
-        img.depth = std::move(p.depth);
-        img.variance = std::move(p.variance);
-        img.reference = refs[c.ref_path];
-        img.scale.exposure = exposures[c.ref_path];
-        if (options.demodulate) {
-            // Input and target in the space the network sees at inference: both
-            // divided by this render's albedo, exposure from the demodulated target.
-            const core::ImageView albedo = core::ImageView::packed(img.albedo.data(), img.width, img.height, 3);
-            img.color = core::demodulated(core::ImageView::packed(img.color.data(), img.width, img.height, 3), albedo);
-            img.own_reference = core::demodulated(
-                core::ImageView::packed(const_cast<float*>(img.reference->data()), img.width, img.height, 3), albedo);
-            img.reference = nullptr;
-            img.scale.exposure = core::auto_exposure(
-                core::ImageView::packed(img.own_reference.data(), img.width, img.height, 3));
-            if (!options.features.albedo) img.albedo.clear();
+        // The render of the dataset's seed first, then its realisations.
+        std::vector<std::string> paths{c.noisy_path};
+        for (std::string& r : find_realisations(c, options.realisation_dirs)) paths.push_back(std::move(r));
+        m_groups.emplace_back();
+        for (const std::string& path : paths) {
+            OIIO::ImageBuf noisy(path);
+            core::Features needed = options.features;
+            needed.albedo |= options.demodulate;
+            Prepared p = prepare_denoise(noisy, options.channels, needed, {});
+            SceneImage img;
+            img.scene = c.scene;
+            img.path = path;
+            img.spp = c.spp;
+            img.width = p.roi.width();
+            img.height = p.roi.height();
+            if (refs[c.ref_path]->size() != size_t(img.width) * img.height * 3)
+                SPECDEN_ERROR(c.ref_path, ": reference size differs from ", path);
+            img.color = std::move(p.color);
+            img.albedo = std::move(p.albedo);
+            img.normal = std::move(p.normal);
+            img.depth = std::move(p.depth);
+            img.variance = std::move(p.variance);
+            img.reference = refs[c.ref_path];
+            img.scale.exposure = exposures[c.ref_path];
+            if (options.demodulate) {
+                // Input and target in the space the network sees at inference: both
+                // divided by this render's albedo, exposure from the demodulated target.
+                const core::ImageView albedo = core::ImageView::packed(img.albedo.data(), img.width, img.height, 3);
+                img.color = core::demodulated(core::ImageView::packed(img.color.data(), img.width, img.height, 3), albedo);
+                img.own_reference = core::demodulated(
+                    core::ImageView::packed(const_cast<float*>(img.reference->data()), img.width, img.height, 3), albedo);
+                img.reference = nullptr;
+                img.scale.exposure = core::auto_exposure(
+                    core::ImageView::packed(img.own_reference.data(), img.width, img.height, 3));
+                if (!options.features.albedo) img.albedo.clear();
+            }
+            if (!img.depth.empty()) {
+                const float d = core::max_depth(core::ImageView::packed(img.depth.data(), img.width, img.height, 1));
+                img.scale.depth_scale = d > 0 ? 1.f / d : 1.f;
+            }
+            m_groups.back().push_back(m_images.size());
+            m_images.push_back(std::move(img));
         }
-        if (!img.depth.empty()) {
-            const float d = core::max_depth(core::ImageView::packed(img.depth.data(), img.width, img.height, 1));
-            img.scale.depth_scale = d > 0 ? 1.f / d : 1.f;
-        }
-        m_images.push_back(std::move(img));
     }
     std::vector<std::string> scenes;
     for (const auto& i : m_images) scenes.push_back(i.scene);
@@ -114,7 +155,10 @@ void Dataset::sample(int64_t step, int index, int size, core::train::TrainCrop& 
 {
     std::mt19937_64 rng(m_options.seed * 0x9E3779B97F4A7C15ull + uint64_t(step) * 1000003ull + uint64_t(index));
     auto pick = [&](uint64_t n) { return uint64_t(rng() % n); };
-    const SceneImage& img = m_images[pick(m_images.size())];
+    // A second draw only where a scene has realisations, so that a dataset without
+    // them gives the crops it gave before they existed.
+    const std::vector<size_t>& group = m_groups[pick(m_groups.size())];
+    const SceneImage& img = m_images[group.size() > 1 ? group[pick(group.size())] : group.front()];
     if (size > img.width || size > img.height)
         SPECDEN_ERROR(img.path, ": ", img.width, "x", img.height, " is smaller than the crop size ", size);
     const int x0 = int(pick(uint64_t(img.width - size + 1))), y0 = int(pick(uint64_t(img.height - size + 1)));

@@ -14,6 +14,10 @@ namespace specden {
 struct DatasetOptions {
     /// Dataset folders (see find_eval_cases): the shared dataset, renders of one's own.
     std::vector<std::string> dirs;
+    /// Folders of further noisy realisations (scene_<id>/sppNNNN_seedK.exr: the same view
+    /// rendered with another sampler seed), joined to the training scenes by folder name.
+    /// Realisations beside sppNNNN.exr in a scene's own folder are read too.
+    std::vector<std::string> realisation_dirs;
     /// Scene ids and ranges held out for validation ("1012-1015"); never trained on.
     std::string val_scenes;
     /// Scene ids whose exact answer is achromatic (the dataset's grey scenes, whose
@@ -49,9 +53,12 @@ public:
     size_t scene_count() const { return m_scene_count; }
     size_t grey_scene_count() const { return m_grey_scene_count; }
     size_t image_count() const { return m_images.size(); }
+    /// Images that are extra realisations (included in image_count).
+    size_t realisation_count() const { return m_images.size() - m_groups.size(); }
     int min_size() const;
 
-    /// A random crop of a random training image at a random spp level, with random
+    /// A random crop of a random training scene at a random spp level (then one of its
+    /// realisations, so that a scene weighs the same however many it has), with random
     /// flips, transpose and colour-channel permutation (colour, albedo and reference
     /// alike; normals follow the geometry). Deterministic in (seed, step, index).
     void sample(int64_t step, int index, int size, core::train::TrainCrop& crop) const override;
@@ -61,6 +68,9 @@ private:
     std::vector<EvalCase> m_val;
     std::vector<std::unique_ptr<std::vector<float>>> m_references;
     std::vector<SceneImage> m_images;
+    /// Indices into m_images of each (scene, spp): the first is sppNNNN.exr, then its
+    /// realisations.
+    std::vector<std::vector<size_t>> m_groups;
     size_t m_scene_count = 0, m_grey_scene_count = 0;
 };
 
