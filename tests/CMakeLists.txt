@@ -64,6 +64,8 @@ if(Python3_FOUND)
   add_test(NAME "scenes: the textured scene generator is deterministic, writes its textures, refuses reserved seeds"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scene_generator_test.sh ${PROJECT_SOURCE_DIR} ${Python3_EXECUTABLE})
 endif()
+add_test(NAME "scenes: render_realisations.sh names its files, passes spp and seed, resumes, and refuses the seeds of inputs, references and the reserved range"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render_realisations_test.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME "ocio: shipped config passes ociocheck"
          COMMAND ociocheck --iconfig ${PROJECT_SOURCE_DIR}/ocio/config/specden.ocio)
 set_tests_properties("ocio: shipped config passes ociocheck" PROPERTIES
