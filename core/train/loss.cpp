@@ -316,6 +316,17 @@ double luma_chroma_l1(const LossOptions& o, const T* x, const T* y, int batch, i
     return scale * (o.luma_weight * luma + o.chroma_weight * chroma) / double(batch * plane);
 }
 
+/// One row of the YUV matrix applied to the difference x - y of one planar RGB image:
+/// the Y, U or V plane of the error, which the blur-based terms filter.
+template <class T>
+void yuv_row_of_difference(const double* row, const T* x0, const T* y0, size_t plane, std::vector<T>& out)
+{
+    out.resize(plane);
+    for (size_t i = 0; i < plane; ++i)
+        out[i] = T(row[0] * (double(x0[i]) - y0[i]) + row[1] * (double(x0[plane + i]) - y0[plane + i]) +
+                   row[2] * (double(x0[2 * plane + i]) - y0[2 * plane + i]));
+}
+
 /// detail_weight * mean |HP(Y(x)) - HP(Y(y))| with HP = I - G (sigma 2, zero padding);
 /// adds its gradient. HP is linear, so it acts on the difference; G is its own adjoint,
 /// so the gradient is HP applied to the signs.
@@ -326,15 +337,12 @@ double detail_l1(const LossOptions& o, const T* x, const T* y, int batch, int he
     const auto& m = o.yuv_from_rgb;
     static const std::vector<T> g = gaussian<T>(2.0);
     static thread_local std::vector<T> diff, blurred, tmp, sign;
-    diff.resize(plane);
     sign.resize(plane);
     const double k = o.detail_weight / double(batch * plane);
     double sum = 0;
     for (int b = 0; b < batch; ++b) {
         const T *x0 = x + size_t(b) * 3 * plane, *y0 = y + size_t(b) * 3 * plane;
-        for (size_t i = 0; i < plane; ++i)
-            diff[i] = T(m[0] * (double(x0[i]) - y0[i]) + m[1] * (double(x0[plane + i]) - y0[plane + i]) +
-                        m[2] * (double(x0[2 * plane + i]) - y0[2 * plane + i]));
+        yuv_row_of_difference(m.data(), x0, y0, plane, diff);
         blur(g, diff, blurred, tmp, height, width);
         for (size_t i = 0; i < plane; ++i) {
             const double hp = double(diff[i]) - blurred[i];
@@ -361,7 +369,6 @@ double colour_shift_l2(const LossOptions& o, const T* x, const T* y, int batch, 
     const auto& m = o.yuv_from_rgb;
     static const std::vector<T> g = gaussian<T>(4.0);
     static thread_local std::vector<T> diff, blurred, tmp, back;
-    diff.resize(plane);
     const double k = o.colour_shift_weight / double(2 * batch * plane);
     double sum = 0;
     for (int b = 0; b < batch; ++b) {
@@ -369,9 +376,7 @@ double colour_shift_l2(const LossOptions& o, const T* x, const T* y, int batch, 
         T* g0 = grad ? grad + size_t(b) * 3 * plane : nullptr;
         for (int r = 1; r < 3; ++r) {
             const double* row = m.data() + 3 * r;
-            for (size_t i = 0; i < plane; ++i)
-                diff[i] = T(row[0] * (double(x0[i]) - y0[i]) + row[1] * (double(x0[plane + i]) - y0[plane + i]) +
-                            row[2] * (double(x0[2 * plane + i]) - y0[2 * plane + i]));
+            yuv_row_of_difference(row, x0, y0, plane, diff);
             blur(g, diff, blurred, tmp, height, width);
             for (size_t i = 0; i < plane; ++i) sum += double(blurred[i]) * blurred[i];
             if (!g0) continue;

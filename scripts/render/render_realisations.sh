@@ -12,7 +12,6 @@
 # dataset's reserved 9000-9999.
 set -euo pipefail
 pbrt=$1 scenes_dir=$2 out=$3 spps=$4 seeds=$5
-keep="R,G,B,Albedo.R,Albedo.G,Albedo.B,Ns.X,Ns.Y,Ns.Z,P.Z,Variance.R,Variance.G,Variance.B"
 threads=${SPECDEN_RENDER_THREADS:-$(nproc)}
 for seed in $seeds; do
   case $seed in
@@ -24,15 +23,8 @@ for seed in $seeds; do
   fi
 done
 
-render() {  # scene.pbrt out.exr spp seed
-  [ -s "$2" ] && return 0
-  local full="$2.full.tmp.exr" part="$2.part.tmp.exr"
-  "$pbrt" --quiet --nthreads "$threads" --spp "$3" --seed "$4" --outfile "$full" "$1"
-  oiiotool --nosoftwareattrib "$full" --ch "$keep" --eraseattrib Exif:ImageHistory -d half \
-    --compression zip -o "$part"
-  mv "$part" "$2"
-  rm -f "$full"
-}
+# shellcheck source-path=SCRIPTDIR source=render_lib.sh
+. "$(dirname "$0")/render_lib.sh"
 
 shopt -s nullglob
 scenes=("$scenes_dir"/scene_*/scene.pbrt)

@@ -11,18 +11,10 @@
 # Needs pbrt-v4 built by build_pbrt.sh (first-hit albedo) and oiiotool.
 set -euo pipefail
 pbrt=$1 dir=$2 spps=$3 refspp=$4 refbseed=${5:-}
-keep="R,G,B,Albedo.R,Albedo.G,Albedo.B,Ns.X,Ns.Y,Ns.Z,P.Z,Variance.R,Variance.G,Variance.B"
 threads=${SPECDEN_RENDER_THREADS:-$(nproc)}
 
-render() {  # scene.pbrt out.exr spp seed
-  [ -s "$2" ] && return 0
-  local full="$2.full.tmp.exr" part="$2.part.tmp.exr"
-  "$pbrt" --quiet --nthreads "$threads" --spp "$3" --seed "$4" --outfile "$full" "$1"
-  oiiotool --nosoftwareattrib "$full" --ch "$keep" --eraseattrib Exif:ImageHistory -d half \
-    --compression zip -o "$part"
-  mv "$part" "$2"
-  rm -f "$full"
-}
+# shellcheck source-path=SCRIPTDIR source=render_lib.sh
+. "$(dirname "$0")/render_lib.sh"
 
 shopt -s nullglob
 scenes=("$dir"/scene_*/scene.pbrt)
