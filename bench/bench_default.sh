@@ -1,20 +1,32 @@
 #!/usr/bin/env bash
-# bench_default: the default mode on one 1280x720 frame in memory (bench_frame, median of
-# RUNS), against a candidate all-in-one network (e.g. a kernel-predicting one, which runs one
-# pass where the direct network runs three), timed in the same run on the same machine.
-# Usage: bench/bench_default.sh CANDIDATE.safetensors [RUNS] [PRECISION]
+# bench_default: the default mode end to end on one 1280x720 frame in memory (bench_frame,
+# median of RUNS), its one-pass setting (symmetric=0) and optionally a candidate all-in-one
+# network (e.g. a kernel-predicting one), all timed in the same run on the same machine, with
+# the single 3x3 convolution peak of that run (bench_inference --peak), so that figures from
+# different CPUs compare as ratios.
+# Usage: bench/bench_default.sh [CANDIDATE.safetensors|-] [RUNS] [PRECISION]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-candidate=$1 runs=${2:-5} precision=${3:-auto}
+candidate=${1:--} runs=${2:-5} precision=${3:-auto}
 bench=./build/bench/bench_frame
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 oiiotool examples/data/glass_spp0016.exr --resize 1280x720 -o "$tmp/frame.exr"
+for p in fp32 bf16; do
+  ./build/bench/bench_inference --peak "$p" 2> /dev/null || true  # bf16 fails where the CPU has none
+done
 default=$("$bench" "$tmp/frame.exr" "$runs" "$precision")
-other=$("$bench" "$tmp/frame.exr" "$runs" "$precision" "$candidate")
-python3 - "$default" "$other" "$candidate" <<'PY'
+one_pass=$("$bench" "$tmp/frame.exr" "$runs" "$precision" - - 0)
+other=0
+[ "$candidate" = - ] || other=$("$bench" "$tmp/frame.exr" "$runs" "$precision" "$candidate")
+python3 - "$default" "$one_pass" "$other" "$candidate" <<'PY'
 import sys
-d, c, name = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
-print(f'{{"case":"default_720p","default_ms":{d:.1f},"candidate_ms":{c:.1f},"ratio":{c/d:.3f}}}')
-print(f"default (shipped all-in-one, symmetric): {d:.1f} ms; {name}: {c:.1f} ms; ratio {c/d:.3f}")
+d, o, c, name = float(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), sys.argv[4]
+line = f'{{"case":"default_720p","default_ms":{d:.1f},"one_pass_ms":{o:.1f},"one_pass_ratio":{o/d:.3f}'
+if name != '-':
+    line += f',"candidate_ms":{c:.1f},"candidate_ratio":{c/d:.3f}'
+print(line + '}')
+print(f"default (shipped all-in-one, 3 passes): {d:.1f} ms; one pass (symmetric=0): {o:.1f} ms, ratio {o/d:.3f}")
+if name != '-':
+    print(f"{name}: {c:.1f} ms; ratio {c/d:.3f}")
 PY

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // bench_frame: median milliseconds of specden::Denoiser::run on one image already in
 // memory (the C++ side of bench/bench_python.py).
-// Usage: bench_frame IMAGE [RUNS] [PRECISION] [SINGLEMODEL|-] [MODE]; SINGLEMODEL replaces the
-// default mode's network (e.g. a kernel-predicting one), so two can be timed on the same
-// machine; MODE times another mode (e.g. fast) instead of the default.
+// Usage: bench_frame IMAGE [RUNS] [PRECISION] [SINGLEMODEL|-] [MODE|-] [SYMMETRIC]; SINGLEMODEL
+// replaces the default mode's network (e.g. a kernel-predicting one), so two can be timed on
+// the same machine; MODE times another mode (e.g. fast) instead of the default; SYMMETRIC 0
+// times one pass of the colour networks instead of the mode's own choice (-1).
 #include "specden/denoise.h"
 
 #include <algorithm>
@@ -16,14 +17,15 @@
 int main(int argc, char** argv)
 {
     if (argc < 2) {
-        std::fprintf(stderr, "usage: bench_frame IMAGE [RUNS] [PRECISION] [SINGLEMODEL|-] [MODE]\n");
+        std::fprintf(stderr, "usage: bench_frame IMAGE [RUNS] [PRECISION] [SINGLEMODEL|-] [MODE|-] [SYMMETRIC]\n");
         return 2;
     }
     const int runs = argc > 2 ? std::atoi(argv[2]) : 5;
     specden::Options o;
     if (argc > 3) o.precision = argv[3];
     if (argc > 4 && std::string(argv[4]) != "-") o.single_model = argv[4];
-    if (argc > 5) o.mode = argv[5];
+    if (argc > 5 && std::string(argv[5]) != "-") o.mode = argv[5];
+    if (argc > 6) o.symmetric = std::atoi(argv[6]);
     OIIO::ImageBuf src(argv[1]);
     if (!src.read(0, 0, true, OIIO::TypeDesc::FLOAT)) {
         std::fprintf(stderr, "bench_frame: %s\n", src.geterror().c_str());
