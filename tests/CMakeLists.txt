@@ -41,16 +41,18 @@ target_compile_definitions(specden_tests PRIVATE
   SPECDEN_MIN_PSNR_GAIN_DB=8.5
   SPECDEN_MIN_CHROMA_FACTOR=5.5
   # The default network on the grid fixture (texture64_*), measured: the shipped
-  # all-in-one +5.67 dB, detail energy 0.26, correlation 0.89 (the mix-trained one before
-  # it +5.8, 0.30, 0.89; its L2 stage trained without our image-textured scenes +5.3, 0.23);
+  # all-in-one +6.04 dB, detail energy 0.31, correlation 0.91 (stage 7 before it +5.67,
+  # 0.26, 0.89; the mix-trained one +5.8, 0.30, 0.89; an L2 stage trained without our
+  # image-textured scenes +5.3, 0.23);
   # MC, colour only, erases the grid (0.08, 0.51) and fails both detail bounds.
   SPECDEN_MIN_TEXTURE_PSNR_GAIN_DB=5.0
   SPECDEN_MIN_TEXTURE_DETAIL_CORR=0.8
   SPECDEN_MIN_TEXTURE_DETAIL_ENERGY=0.2
   # The colour-only model on the grid: it gains 3.6 dB (fp32; the mix-trained one 3.3).
   SPECDEN_MIN_COLOUR_ONLY_TEXTURE_GAIN_DB=2.3
-  # The default against the truth in the glass crop (glass64_ref_b.exr): measured 430
-  # and 0.918x the input's colour shift; the mix-trained default it replaced 495, 1.13x.
+  # The default against the truth in the glass crop (glass64_ref_b.exr): measured 436
+  # and 0.930x the input's colour shift (stage 7 before it 430, 0.918x: the whole scene
+  # 1014 went from 38.1 to 36.2); the mix-trained default 495, 1.13x.
   SPECDEN_MAX_GLASS_TRUTH_MSE=465
   SPECDEN_MAX_GLASS_SHIFT_RATIO=1.0)
 doctest_discover_tests(specden_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

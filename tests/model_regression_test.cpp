@@ -45,7 +45,8 @@ TEST_CASE("models: against the truth inside the glass sphere, the default does n
     // after a sigma = 4 px blur) estimate the error against the truth, not against
     // the reference's own speckle. Measured (fp32): the default trained with the mix
     // had MSE 495 and a colour shift 1.13x the noisy input's, worse than the input;
-    // the shipped default (squared error) 430 and 0.918x. The bounds fail the first.
+    // the squared-error defaults 430 and 0.918x (stage 7), 436 and 0.930x (stage 8,
+    // shipped). The bounds fail the first.
     Options opt;
     opt.precision = "fp32";
     auto pipeline = load_pipeline(opt, {true, true, true});
