@@ -3,6 +3,7 @@
 #include "core/error.h"
 #include "plugin/train/dataset.h"
 
+#include <OpenImageIO/imagebuf.h>
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -196,6 +197,34 @@ TEST_CASE("dataset: realisations are found beside a scene and in realisation fol
         CHECK(m.find("seed 2") != std::string::npos);
         CHECK(m.find((root / "scene_1" / "spp0016_seed2.exr").string()) != std::string::npos);
         CHECK(m.find((extra / "scene_1" / "spp0016_seed2.exr").string()) != std::string::npos);
+    }
+    fs::remove(extra / "scene_1" / "spp0016_seed2.exr");
+    // Seed 1 is the dataset's own render: a realisation with it is refused, named.
+    fs::copy_file(data / "grey64_spp0016.exr", extra / "scene_1" / "spp0016_seed1.exr");
+    try {
+        Dataset seed_one(o);
+        FAIL("a realisation with the inputs' seed 1 was accepted");
+    } catch (const Error& e) {
+        const std::string m = e.what();
+        CHECK(m.find((extra / "scene_1" / "spp0016_seed1.exr").string()) != std::string::npos);
+        CHECK(m.find((root / "scene_1" / "spp0016.exr").string()) != std::string::npos);
+    }
+    fs::remove(extra / "scene_1" / "spp0016_seed1.exr");
+    // A render whose samplesPerPixel disagrees with its name is refused, named.
+    fs::copy_file(data / "glass64_spp0016.exr", extra / "scene_1" / "spp0016_seed4.exr");
+    {
+        OIIO::ImageBuf wrong(data.string() + "/glass64_spp0016.exr");
+        wrong.read(0, 0, true);
+        wrong.specmod().attribute("samplesPerPixel", 64);
+        REQUIRE(wrong.write((extra / "scene_1" / "spp0016_seed4.exr").string()));
+    }
+    try {
+        Dataset wrong_spp(o);
+        FAIL("a 64-spp render named as 16 spp was accepted");
+    } catch (const Error& e) {
+        const std::string m = e.what();
+        CHECK(m.find((extra / "scene_1" / "spp0016_seed4.exr").string()) != std::string::npos);
+        CHECK(m.find("64") != std::string::npos);
     }
     // A realisation folder that does not exist is named.
     o.realisation_dirs = {(root / "missing").string()};

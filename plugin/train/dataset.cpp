@@ -44,8 +44,13 @@ std::vector<std::string> find_realisations(const EvalCase& c, const std::vector<
         for (const auto& f : fs::directory_iterator(folder)) {
             std::smatch m;
             const std::string file = f.path().filename().string();
-            if (std::regex_match(file, m, name) && std::stoi(m[1]) == c.spp)
-                found.emplace_back(std::stoi(m[2]), f.path().string());
+            if (!std::regex_match(file, m, name) || std::stoi(m[1]) != c.spp) continue;
+            // Seed 1 is the dataset's own render (sppNNNN.exr): a copy of it would be drawn
+            // twice as often as the other realisations without adding any noise.
+            if (std::stoi(m[2]) == 1)
+                SPECDEN_ERROR(f.path().string(), ": seed 1 is the seed of ", c.noisy_path,
+                              " itself; a realisation needs another seed");
+            found.emplace_back(std::stoi(m[2]), f.path().string());
         }
     }
     std::sort(found.begin(), found.end());
@@ -96,6 +101,10 @@ Dataset::Dataset(const DatasetOptions& options) : m_options(options)
         m_groups.emplace_back();
         for (const std::string& path : paths) {
             OIIO::ImageBuf noisy(path);
+            // A render saved under the wrong spp would teach the wrong noise level.
+            const int spp_attr = noisy.spec().get_int_attribute("samplesPerPixel", 0);
+            if (spp_attr > 0 && spp_attr != c.spp)
+                SPECDEN_ERROR(path, ": samplesPerPixel is ", spp_attr, " but its name says ", c.spp);
             core::Features needed = options.features;
             needed.albedo |= options.demodulate;
             Prepared p = prepare_denoise(noisy, options.channels, needed, {});
