@@ -78,34 +78,43 @@ DataType Engine::resolve(Precision p) const
 
 namespace {
 
-/// Best-of-runs milliseconds of one convolution forward in `dt`.
-double time_conv_ms(const dnnl::engine& engine, dnnl::stream& stream, dnnl::memory::data_type dt, int block)
-{
-    using namespace dnnl;
-    const memory::dim n = 1, c = 64, hw = 96;
-    const auto tag = block == 16 ? memory::format_tag::nChw16c : memory::format_tag::nChw8c;
-    const memory::desc src({n, c, hw, hw}, dt, tag), dst({n, c, hw, hw}, dt, tag);
-    const memory::desc weights({c, c, 3, 3}, dt, memory::format_tag::any);
-    const memory::desc bias({c}, memory::data_type::f32, memory::format_tag::x);
-    const convolution_forward::desc d(prop_kind::forward_inference, algorithm::convolution_direct, src, weights,
-                                      bias, dst, {1, 1}, {1, 1}, {1, 1});
-    const convolution_forward::primitive_desc pd(d, engine);
-    const convolution_forward conv(pd);
-    memory s(pd.src_desc(), engine), w(pd.weights_desc(), engine), b(pd.bias_desc(), engine),
-        o(pd.dst_desc(), engine);
-    // Zeros are as fast as any values for these kernels, and need no conversion.
-    for (memory* m : {&s, &w, &b})
-        std::memset(m->get_data_handle(), 0, m->get_desc().get_size());
-    double best = 1e30;
-    for (int run = 0; run < 6; ++run) {
-        const auto t0 = std::chrono::steady_clock::now();
-        conv.execute(stream, {{DNNL_ARG_SRC, s}, {DNNL_ARG_WEIGHTS, w}, {DNNL_ARG_BIAS, b}, {DNNL_ARG_DST, o}});
-        stream.wait();
-        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-        if (run > 0) best = std::min(best, ms);  // the first run warms caches and the JIT
+/// One convolution forward in one data type, built once and timed run by run.
+class ConvTimer {
+public:
+    ConvTimer(const dnnl::engine& engine, dnnl::memory::data_type dt, int block)
+    {
+        using namespace dnnl;
+        const memory::dim n = 1, c = 64, hw = 48;
+        const auto tag = block == 16 ? memory::format_tag::nChw16c : memory::format_tag::nChw8c;
+        const memory::desc src({n, c, hw, hw}, dt, tag), dst({n, c, hw, hw}, dt, tag);
+        const memory::desc weights({c, c, 3, 3}, dt, memory::format_tag::any);
+        const memory::desc bias({c}, memory::data_type::f32, memory::format_tag::x);
+        const convolution_forward::desc d(prop_kind::forward_inference, algorithm::convolution_direct, src,
+                                          weights, bias, dst, {1, 1}, {1, 1}, {1, 1});
+        const convolution_forward::primitive_desc pd(d, engine);
+        m_conv = convolution_forward(pd);
+        m_src = memory(pd.src_desc(), engine);
+        m_weights = memory(pd.weights_desc(), engine);
+        m_bias = memory(pd.bias_desc(), engine);
+        m_dst = memory(pd.dst_desc(), engine);
+        // Zeros are as fast as any values for these kernels, and need no conversion.
+        for (memory* m : {&m_src, &m_weights, &m_bias})
+            std::memset(m->get_data_handle(), 0, m->get_desc().get_size());
     }
-    return best;
-}
+
+    double run_ms(dnnl::stream& stream)
+    {
+        const auto t0 = std::chrono::steady_clock::now();
+        m_conv.execute(stream, {{DNNL_ARG_SRC, m_src}, {DNNL_ARG_WEIGHTS, m_weights}, {DNNL_ARG_BIAS, m_bias},
+                                {DNNL_ARG_DST, m_dst}});
+        stream.wait();
+        return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    }
+
+private:
+    dnnl::convolution_forward m_conv;
+    dnnl::memory m_src, m_weights, m_bias, m_dst;
+};
 
 }  // namespace
 
@@ -115,9 +124,22 @@ const PrecisionProbe& Engine::precision_probe() const
     static std::once_flag once;
     std::call_once(once, [this] {
         if (!m_native_bf16) return;
+        // One thread and a small layer: each run fits in a scheduler slice, so the best of
+        // several is the kernel's own speed even while other work holds the cores (a
+        // training job, a compile), where a run on every core waits for the slowest one.
+        ThreadCountGuard one_thread(1);
         dnnl::stream stream(m_engine);
-        probe.fp32_ms = time_conv_ms(m_engine, stream, dnnl::memory::data_type::f32, m_block);
-        probe.bf16_ms = time_conv_ms(m_engine, stream, dnnl::memory::data_type::bf16, m_block);
+        ConvTimer fp32(m_engine, dnnl::memory::data_type::f32, m_block);
+        ConvTimer bf16(m_engine, dnnl::memory::data_type::bf16, m_block);
+        fp32.run_ms(stream);  // the first runs warm caches and the JIT
+        bf16.run_ms(stream);
+        // Alternating runs, best of each: load that comes and goes slows both alike
+        // instead of whichever ran second.
+        probe.fp32_ms = probe.bf16_ms = 1e30;
+        for (int round = 0; round < 12; ++round) {
+            probe.fp32_ms = std::min(probe.fp32_ms, fp32.run_ms(stream));
+            probe.bf16_ms = std::min(probe.bf16_ms, bf16.run_ms(stream));
+        }
         probe.measured = true;
         // bf16 rounds activations: worth it only where it is clearly faster.
         probe.choice = probe.bf16_ms < 0.9 * probe.fp32_ms ? DataType::BF16 : DataType::F32;
@@ -129,7 +151,7 @@ std::string PrecisionProbe::summary() const
 {
     if (!measured) return "precision auto: fp32 (no native bf16 on this CPU)";
     char buf[160];
-    std::snprintf(buf, sizeof buf, "precision auto: %s (a 64-channel 3x3 conv on 96x96 took %.2f ms fp32, %.2f ms bf16)",
+    std::snprintf(buf, sizeof buf, "precision auto: %s (a 64-channel 3x3 conv on 48x48, one thread, took %.2f ms fp32, %.2f ms bf16)",
                   name_of(choice), fp32_ms, bf16_ms);
     return buf;
 }

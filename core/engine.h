@@ -16,8 +16,8 @@ namespace specden::core {
 enum class Precision { Auto, FP32, BF16 };
 
 /// What Auto measured, once per process: the same small convolution (64 -> 64
-/// channels, 3x3, 96 x 96 px, the network's typical layer) timed in each precision,
-/// best of several runs on the threads of the first call.
+/// channels, 3x3, 48 x 48 px, the network's typical layer) timed in each precision,
+/// best of alternating runs on one thread.
 struct PrecisionProbe {
     bool measured = false;  ///< false where the CPU has no bf16: fp32 without a probe
     double fp32_ms = 0, bf16_ms = 0;
