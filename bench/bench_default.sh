@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # bench_default: the default mode end to end on one 1280x720 frame in memory (bench_frame,
-# median of RUNS), its one-pass setting (symmetric=0) and optionally a candidate all-in-one
+# median of RUNS), the same without the colour anchor (anchor=0), its one-pass setting
+# (symmetric=0) and optionally a candidate all-in-one
 # network (e.g. a kernel-predicting one), all timed in the same run on the same machine, with
 # the single 3x3 convolution peak of that run (bench_inference --peak), so that figures from
 # different CPUs compare as ratios.
@@ -16,17 +17,20 @@ for p in fp32 bf16; do
   ./build/bench/bench_inference --peak "$p" 2> /dev/null || true  # bf16 fails where the CPU has none
 done
 default=$("$bench" "$tmp/frame.exr" "$runs" "$precision")
+no_anchor=$("$bench" "$tmp/frame.exr" "$runs" "$precision" - - 1 0)
 one_pass=$("$bench" "$tmp/frame.exr" "$runs" "$precision" - - 0)
 other=0
 [ "$candidate" = - ] || other=$("$bench" "$tmp/frame.exr" "$runs" "$precision" "$candidate")
-python3 - "$default" "$one_pass" "$other" "$candidate" <<'PY'
+python3 - "$default" "$one_pass" "$other" "$candidate" "$no_anchor" <<'PY'
 import sys
-d, o, c, name = float(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), sys.argv[4]
-line = f'{{"case":"default_720p","default_ms":{d:.1f},"one_pass_ms":{o:.1f},"one_pass_ratio":{o/d:.3f}'
+d, o, c, name, a = float(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), sys.argv[4], float(sys.argv[5])
+line = (f'{{"case":"default_720p","default_ms":{d:.1f},"no_anchor_ms":{a:.1f},"no_anchor_ratio":{a/d:.3f},'
+        f'"one_pass_ms":{o:.1f},"one_pass_ratio":{o/d:.3f}')
 if name != '-':
     line += f',"candidate_ms":{c:.1f},"candidate_ratio":{c/d:.3f}'
 print(line + '}')
-print(f"default (shipped all-in-one, 3 passes): {d:.1f} ms; one pass (symmetric=0): {o:.1f} ms, ratio {o/d:.3f}")
+print(f"default (shipped all-in-one, 3 passes, colour anchor): {d:.1f} ms; without the anchor (anchor=0): {a:.1f} ms, "
+      f"ratio {a/d:.3f}; one pass (symmetric=0): {o:.1f} ms, ratio {o/d:.3f}")
 if name != '-':
     print(f"{name}: {c:.1f} ms; ratio {c/d:.3f}")
 PY

@@ -1,10 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 // bench_frame: median milliseconds of specden::Denoiser::run on one image already in
 // memory (the C++ side of bench/bench_python.py).
-// Usage: bench_frame IMAGE [RUNS] [PRECISION] [SINGLEMODEL|-] [MODE|-] [SYMMETRIC]; SINGLEMODEL
+// Usage: bench_frame IMAGE [RUNS] [PRECISION] [SINGLEMODEL|-] [MODE|-] [SYMMETRIC] [ANCHOR]; SINGLEMODEL
 // replaces the default mode's network (e.g. a kernel-predicting one), so two can be timed on
 // the same machine; MODE times another mode (e.g. fast) instead of the default; SYMMETRIC 0
-// times one pass of the colour networks instead of the mode's own choice (-1).
+// times one pass of the colour networks instead of the mode's own choice (-1); ANCHOR 0 times
+// it without the colour anchor.
 #include "specden/denoise.h"
 
 #include <algorithm>
@@ -26,6 +27,7 @@ int main(int argc, char** argv)
     if (argc > 4 && std::string(argv[4]) != "-") o.single_model = argv[4];
     if (argc > 5 && std::string(argv[5]) != "-") o.mode = argv[5];
     if (argc > 6) o.symmetric = std::atoi(argv[6]);
+    if (argc > 7) o.anchor = std::atoi(argv[7]);
     OIIO::ImageBuf src(argv[1]);
     if (!src.read(0, 0, true, OIIO::TypeDesc::FLOAT)) {
         std::fprintf(stderr, "bench_frame: %s\n", src.geterror().c_str());

@@ -3,6 +3,7 @@
 add_library(specden_core STATIC
   arena_planner.cpp
   atomic_file.cpp
+  colour_anchor.cpp
   conv.cpp
   demodulation.cpp
   engine.cpp

@@ -66,6 +66,7 @@ std::string FilterReport::summary() const
     if (demodulated) s << ", colour demodulated by the albedo";
     if (passes > 1) s << ", averaged over " << passes << " rotations of R, G, B";
     if (grey_gated_pixels > 0) s << ", grey gate on " << grey_gated_pixels << " pixels without colour around them";
+    if (anchored_pixels >= 0) s << ", colour anchored to the input on " << anchored_pixels << " pixels";
     if (!precision_probe.empty()) s << "\n  " << precision_probe;
     for (const std::string& k : kernels)
         s << "\n  " << k;
@@ -217,6 +218,9 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
             for (int x = 0; x < width; ++x)
                 for (int c = 0; c < 3; ++c) dst.at(x, y)[c] /= float(passes);
     if (m_model.demodulates()) remodulate(dst, in.albedo);
+    // Before the gate, which then keeps a grey region exactly grey.
+    if (m_options.anchor_colour)
+        report.anchored_pixels = anchor_colour(in.color, dst, auto_exposure(dst), m_options.anchor);
     // After the rotations too: they make a wholly grey input grey, the gate also a
     // grey region beside coloured ones. A kernel-predicting network is grey already.
     if (m_options.keep_grey && !m_model.net().kernel_predicting())

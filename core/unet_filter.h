@@ -2,6 +2,7 @@
 // Runs a model over whole images of any size, tile by tile.
 #pragma once
 
+#include "colour_anchor.h"
 #include "engine.h"
 #include "image_stats.h"
 #include "model.h"
@@ -35,6 +36,10 @@ struct FilterOptions {
     /// (grey_gate.h): equal channels stay equal in one pass. Off only to measure
     /// what the network itself does.
     bool keep_grey = true;
+    /// Take the output's local mean colour back to the input's where they differ by
+    /// more than its noise (colour_anchor.h).
+    bool anchor_colour = false;
+    ColourAnchor anchor;
     /// Called after each tile; long runs show it, and it may cancel them.
     TileProgress progress;
 };
@@ -45,6 +50,7 @@ struct FilterReport {
     bool demodulated = false;  ///< the network saw colour ÷ albedo
     int passes = 1;            ///< 3 with rotate_channels
     int64_t grey_gated_pixels = 0;  ///< output pixels whose chroma the grey gate reduced
+    int64_t anchored_pixels = -1;   ///< pixels the colour anchor changed (-1: it did not run)
     std::string precision_probe;  ///< with Precision::Auto: what was measured and chosen
     double build_seconds = 0;  ///< building and allocating the network (0 when kept from the last run)
     double run_seconds = 0;    ///< the whole execute(), build included

@@ -89,6 +89,7 @@ Pipeline::Pipeline(PipelineModels models, const PipelineOptions& options)
 {
     core::FilterOptions colour = options.filter;
     colour.rotate_channels = options.symmetric;
+    colour.anchor_colour = options.anchor_colour;
     core::FilterOptions preview = options.filter;
     preview.rotate_channels = options.symmetric_fast;
     m_srd = core::FilterSet(std::move(models.srd), colour);

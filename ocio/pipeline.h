@@ -44,6 +44,9 @@ struct PipelineOptions {
     /// FilterOptions::rotate_channels.
     bool symmetric = false;
     bool symmetric_fast = false;  ///< the same for the preview network
+    /// The colour anchor (core/colour_anchor.h) on SRd's and the all-in-one network's
+    /// output: not on the preview network (speed) nor on mc (its luminance is used).
+    bool anchor_colour = false;
 };
 
 struct PipelineReport {

@@ -6,6 +6,7 @@ add_executable(specden_tests
   main.cpp
   reference/naive.cpp
   arena_planner_test.cpp
+  colour_anchor_test.cpp
   dataset_test.cpp
   variance_test.cpp
   feature_sets_test.cpp

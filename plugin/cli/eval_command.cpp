@@ -47,6 +47,7 @@ int run_eval(const std::vector<std::string>& args)
         .defaultval("");
     ap.arg("--model FILE").help("SRd weights (default: shipped srd)").defaultval("");
     ap.arg("--variance-model FILE").dest("variance_model").help("SRd weights trained with variance, for renders that have it (none ships)").defaultval("");
+    ap.arg("--anchor 0|1").help("Anchor the colour networks' local mean colour to the input's (see --denoise:anchor)").defaultval("1");
     ap.arg("--symmetric 0|1").help("Average the colour networks over the rotations of R, G, B (see --denoise:symmetric; default as there)").defaultval("auto");
     ap.arg("--mc-model FILE").dest("mc_model").help("Secondary denoiser weights (default: shipped mc)").defaultval("");
     ap.arg("--fast-model FILE").dest("fast_model").help("Preview network weights: adds its row (default: models/fast.safetensors if present)").defaultval("");
@@ -96,6 +97,9 @@ int run_eval(const std::vector<std::string>& args)
     opt.symmetric = ap["symmetric"].get() == "auto" ? -1 : ap["symmetric"].get() == "1" ? 1 : 0;
     if (ap["symmetric"].get() != "auto" && ap["symmetric"].get() != "0" && ap["symmetric"].get() != "1")
         SPECDEN_ERROR("--symmetric ", ap["symmetric"].get(), ": expected 0, 1 or auto");
+    if (ap["anchor"].get() != "0" && ap["anchor"].get() != "1")
+        SPECDEN_ERROR("--anchor ", ap["anchor"].get(), ": expected 0 or 1");
+    opt.anchor = ap["anchor"].get() == "1" ? 1 : 0;
     opt.single_model = ap["single_model"].get();
     opt.fast_model = ap["fast_model"].get();
     opt.precision = ap["precision"].get();

@@ -1,0 +1,38 @@
+// SPDX-License-Identifier: Apache-2.0
+// The output's local mean colour, taken back to the noisy input's where they differ
+// by more than the input's noise.
+//
+// A direct-prediction network paints each colour from what it learned, so on a new
+// scene it can leave blotches and hue shifts 10-40 px wide that more samples do not
+// remove. The input's own average over a region is an unbiased estimate of its
+// colour. Around each pixel this takes the weighted means N (input) and O (output)
+// of the pixels that look alike in the output (a Gaussian window, a range weight on
+// the display-encoded output), shrinks N - O towards 0 by its noise (James-Stein:
+// a difference that the input's noise explains is not corrected), and scales the
+// output's R, G, B by the ratio of the corrected mean to O, bounded and smoothed
+// (with the same range weight, so a region's correction stays in it), keeping each
+// pixel's luminance. The correction is smooth, so the network's detail stays.
+#pragma once
+
+#include "image_view.h"
+
+#include <cstdint>
+
+namespace specden::core {
+
+struct ColourAnchor {
+    float sigma_px = 8.f;         ///< the window's Gaussian; it reaches 2 sigma
+    int stride_px = 3;            ///< taps every stride px: the window is low-pass anyway
+    float range_sigma = 0.08f;    ///< on the output's display encoding, 0..1
+    float smooth_sigma_px = 2.f;  ///< Gaussian, times the range weight, on the per-pixel gains
+    float max_gain = 1.15f;       ///< each channel's gain within [1 / max, max]
+};
+
+/// Corrects `output` (RGB, the same size as `input`) in place; `exposure` scales
+/// linear values to the display encoding of the range weight (the filter's
+/// exposure). Non-finite input values count as the output's. Returns how many
+/// pixels changed by more than 0.1 %.
+int64_t anchor_colour(const ImageView& input, const ImageView& output, float exposure,
+                      const ColourAnchor& anchor = {});
+
+}  // namespace specden::core
