@@ -12,27 +12,47 @@ namespace specden::core {
 
 namespace {
 
-float luminance(const float* c) { return 0.2126f * c[0] + 0.7152f * c[1] + 0.0722f * c[2]; }
+/// exp(-t / 2) to within 3 % where it matters (t < 8), as (1 - t/128)^64: a few
+/// multiplies that vectorise, where the exponential would cost more than the rest of
+/// a tap. 0 from t = 128 on.
+inline float range_weight(float t)
+{
+    float v = 1.f - t * (1.f / 128.f);
+    v = 0.5f * (v + std::fabs(v));  // max(v, 0) in a form GCC 12 vectorises
+    v *= v;  // ^2
+    v *= v;  // ^4
+    v *= v;  // ^8
+    v *= v;  // ^16
+    v *= v;  // ^32
+    return v * v;  // ^64
+}
 
-/// exp(-x / 2) for x = squared range distance / sigma^2 in [0, cutoff): a table,
-/// since the exponential would cost more than the rest of a tap.
-class RangeWeight {
-public:
-    static constexpr float cutoff = 16.f;  // exp(-8) = 3e-4: the rest weighs nothing
-    RangeWeight()
+/// One float plane per channel, each row padded by `pad` columns of its edge value
+/// on both sides, so that a tap at x + dx needs no clamp.
+struct PaddedPlanes {
+    int width = 0, height = 0, pad = 0, stride = 0;
+    float* data = nullptr;  // channels x height x stride, in the caller's scratch
+
+    PaddedPlanes(float* base, int w, int h, int p) : width(w), height(h), pad(p), stride(w + 2 * p), data(base) {}
+    static size_t floats(int w, int h, int p, int channels) { return size_t(channels) * h * (w + 2 * p); }
+    float* row(int c, int y) { return data + (size_t(c) * height + y) * stride + pad; }
+    const float* row(int c, int y) const { return data + (size_t(c) * height + y) * stride + pad; }
+    void pad_edges(int c, int y)
     {
-        for (int i = 0; i < size; ++i) m_table[i] = std::exp(-0.5f * (i + 0.5f) * cutoff / size);
+        float* r = row(c, y);
+        for (int i = 1; i <= pad; ++i) {
+            r[-i] = r[0];
+            r[width - 1 + i] = r[width - 1];
+        }
     }
-    float operator()(float x) const { return x < cutoff ? m_table[int(x * (size / cutoff))] : 0.f; }
-
-private:
-    static constexpr int size = 4096;
-    float m_table[size];
 };
+
+float luminance(const float* c) { return 0.2126f * c[0] + 0.7152f * c[1] + 0.0722f * c[2]; }
 
 }  // namespace
 
-int64_t anchor_colour(const ImageView& input, const ImageView& output, float exposure, const ColourAnchor& a)
+int64_t anchor_colour(const ImageView& input, const ImageView& output, float exposure, const ColourAnchor& a,
+                      ColourAnchorScratch* scratch)
 {
     if (input.width != output.width || input.height != output.height || input.channels < 3 || output.channels < 3)
         SPECDEN_ERROR("colour anchor: input ", input.width, "x", input.height, "x", input.channels, " and output ",
@@ -43,10 +63,9 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
     const int w = output.width, h = output.height;
     if (w == 0 || h == 0) return 0;
 
-    // The range weight compares pixels as they are seen: display-encoded output.
-    const std::vector<float> guide = display_from_linear(output, exposure);
-    const float inv_range = 1.f / (255.f * a.range_sigma * 255.f * a.range_sigma);
     const int radius = int(std::ceil(2 * a.sigma_px));
+    const int smooth_radius = a.smooth_sigma_px > 0 ? int(std::ceil(2 * a.smooth_sigma_px)) : 0;
+    const int pad = std::max(radius, smooth_radius);
     std::vector<int> offsets;
     for (int d = -(radius / a.stride_px) * a.stride_px; d <= radius; d += a.stride_px) offsets.push_back(d);
     const int taps = int(offsets.size());
@@ -55,76 +74,160 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
         for (int j = 0; j < taps; ++j)
             spatial[size_t(i) * taps + j] =
                 std::exp(-0.5f * float(offsets[i] * offsets[i] + offsets[j] * offsets[j]) / (a.sigma_px * a.sigma_px));
-    const RangeWeight range;
 
-    std::vector<float> gains(size_t(w) * h * 3);
-#pragma omp parallel for schedule(dynamic, 4)
-    for (int y = 0; y < h; ++y)
+    // Planes: the guide (display-encoded output, 0..1: the range weight compares pixels
+    // as they are seen), the input (non-finite values replaced by the output's, so
+    // they add neither colour nor noise), the output, the gains and the smoothed gains.
+    // In one scratch buffer that a caller running frame after frame keeps: every value
+    // is written before it is read, and fresh pages cost more than the taps.
+    ColourAnchorScratch local;
+    ColourAnchorScratch& mem = scratch ? *scratch : local;
+    const size_t plane_set = PaddedPlanes::floats(w, h, pad, 3);
+    if (mem.floats.size() < 4 * plane_set + size_t(w) * h * 3) mem.floats.resize(4 * plane_set + size_t(w) * h * 3);
+    float* base = mem.floats.data();
+    PaddedPlanes guide(base, w, h, pad), noisy(base + plane_set, w, h, pad), net(base + 2 * plane_set, w, h, pad),
+        gains(base + 3 * plane_set, w, h, pad);
+    float* const smooth = base + 4 * plane_set;
+#pragma omp parallel for schedule(static)
+    for (int y = 0; y < h; ++y) {
+        const ImageView row{output.at(0, y), w, 1, output.channels, output.pixel_stride, output.row_stride};
+        const std::vector<float> display = display_from_linear(row, exposure);
         for (int x = 0; x < w; ++x) {
-            const float* gp = &guide[(size_t(y) * w + x) * 3];
-            double W = 0, N[3] = {0, 0, 0}, O[3] = {0, 0, 0}, V[3] = {0, 0, 0};
-            for (int i = 0; i < taps; ++i) {
-                const int qy = std::clamp(y + offsets[i], 0, h - 1);
-                for (int j = 0; j < taps; ++j) {
-                    const int qx = std::clamp(x + offsets[j], 0, w - 1);
-                    const float* gq = &guide[(size_t(qy) * w + qx) * 3];
-                    const float d0 = gq[0] - gp[0], d1 = gq[1] - gp[1], d2 = gq[2] - gp[2];
-                    const float wt = spatial[size_t(i) * taps + j] * range((d0 * d0 + d1 * d1 + d2 * d2) * inv_range);
-                    if (wt == 0.f) continue;
-                    const float* n = input.at(qx, qy);
-                    const float* o = output.at(qx, qy);
-                    W += wt;
-                    for (int c = 0; c < 3; ++c) {
-                        const float nc = std::isfinite(n[c]) ? n[c] : o[c];
-                        const double r = double(nc) - o[c];
-                        N[c] += wt * double(nc);
-                        O[c] += wt * double(o[c]);
-                        V[c] += double(wt) * wt * r * r;
+            const float* n = input.at(x, y);
+            const float* o = output.at(x, y);
+            for (int c = 0; c < 3; ++c) {
+                const float nc = std::isfinite(n[c]) ? n[c] : o[c];
+                guide.row(c, y)[x] = display[size_t(x) * 3 + c] * (1.f / 255.f);
+                noisy.row(c, y)[x] = nc;
+                net.row(c, y)[x] = o[c];
+            }
+        }
+        for (int c = 0; c < 3; ++c) {
+            guide.pad_edges(c, y);
+            noisy.pad_edges(c, y);
+            net.pad_edges(c, y);
+        }
+    }
+    const float inv_range = 1.f / (a.range_sigma * a.range_sigma);
+
+    // Row sums one tap at a time over a block of the row: contiguous and vectorised,
+    // and a block's sums stay in the L1 cache across the taps.
+    constexpr int block = 256;
+    const int blocks = (w + block - 1) / block;
+#pragma omp parallel
+    {
+        float sums[10][block];
+        // Gains on every other row only: they are smoothed over 9 rows anyway, and the
+        // smoothing below reads them with the range weight, so an edge stays an edge.
+#pragma omp for collapse(2) schedule(dynamic, 4)
+        for (int half_y = 0; half_y < (h + 1) / 2; ++half_y)
+            for (int b = 0; b < blocks; ++b) {
+                const int y = 2 * half_y;
+                const int x0 = b * block, n = std::min(block, w - x0);
+                for (auto& row : sums) std::fill_n(row, n, 0.f);
+                float *Ws = sums[0], *N0 = sums[1], *N1 = sums[2], *N2 = sums[3], *O0 = sums[4], *O1 = sums[5],
+                      *O2 = sums[6], *V0 = sums[7], *V1 = sums[8], *V2 = sums[9];
+                const float *p0 = guide.row(0, y) + x0, *p1 = guide.row(1, y) + x0, *p2 = guide.row(2, y) + x0;
+                for (int i = 0; i < taps; ++i) {
+                    const int qy = std::clamp(y + offsets[size_t(i)], 0, h - 1);
+                    for (int j = 0; j < taps; ++j) {
+                        const int dx = x0 + offsets[size_t(j)];
+                        const float s = spatial[size_t(i) * taps + j];
+                        const float *q0 = guide.row(0, qy) + dx, *q1 = guide.row(1, qy) + dx,
+                                    *q2 = guide.row(2, qy) + dx;
+                        const float *n0 = noisy.row(0, qy) + dx, *n1 = noisy.row(1, qy) + dx,
+                                    *n2 = noisy.row(2, qy) + dx;
+                        const float *o0 = net.row(0, qy) + dx, *o1 = net.row(1, qy) + dx, *o2 = net.row(2, qy) + dx;
+#pragma omp simd
+                        for (int x = 0; x < n; ++x) {
+                            const float d0 = q0[x] - p0[x], d1 = q1[x] - p1[x], d2 = q2[x] - p2[x];
+                            const float wt = s * range_weight((d0 * d0 + d1 * d1 + d2 * d2) * inv_range);
+                            const float wt2 = wt * wt;
+                            Ws[x] += wt;
+                            N0[x] += wt * n0[x];
+                            N1[x] += wt * n1[x];
+                            N2[x] += wt * n2[x];
+                            O0[x] += wt * o0[x];
+                            O1[x] += wt * o1[x];
+                            O2[x] += wt * o2[x];
+                            V0[x] += wt2 * (n0[x] - o0[x]) * (n0[x] - o0[x]);
+                            V1[x] += wt2 * (n1[x] - o1[x]) * (n1[x] - o1[x]);
+                            V2[x] += wt2 * (n2[x] - o2[x]) * (n2[x] - o2[x]);
+                        }
                     }
                 }
+                for (int x = 0; x < n; ++x) {
+                    // The centre tap always weighs 1: W > 0.
+                    double mean_o[3], corrected[3];
+                    for (int c = 0; c < 3; ++c) {
+                        mean_o[c] = double(sums[4 + c][x]) / Ws[x];
+                        const double diff = double(sums[1 + c][x]) / Ws[x] - mean_o[c];
+                        const double var = double(sums[7 + c][x]) / (double(Ws[x]) * Ws[x]);
+                        // Positive-part James-Stein: keep the part of the difference that the
+                        // input's noise (the variance of its weighted mean) does not explain.
+                        const double keep = diff * diff > 0 ? std::clamp(1.0 - var / (diff * diff), 0.0, 1.0) : 0.0;
+                        corrected[c] = mean_o[c] + keep * diff;
+                    }
+                    const double eps =
+                        1e-4 * std::max(0.2126 * mean_o[0] + 0.7152 * mean_o[1] + 0.0722 * mean_o[2], 1e-6);
+                    for (int c = 0; c < 3; ++c)
+                        gains.row(c, y)[x0 + x] = float(
+                            std::clamp((corrected[c] + eps) / (mean_o[c] + eps), 1.0 / a.max_gain, double(a.max_gain)));
+                }
             }
-            float* g = &gains[(size_t(y) * w + x) * 3];
-            double mean_o[3], corrected[3];
-            for (int c = 0; c < 3; ++c) {
-                mean_o[c] = O[c] / W;
-                const double diff = N[c] / W - mean_o[c], var = V[c] / (W * W);
-                // Positive-part James-Stein: keep the part of the difference that the
-                // input's noise (the variance of its weighted mean) does not explain.
-                const double keep = diff * diff > 0 ? std::clamp(1.0 - var / (diff * diff), 0.0, 1.0) : 0.0;
-                corrected[c] = mean_o[c] + keep * diff;
-            }
-            const double eps = 1e-4 * std::max(0.2126 * mean_o[0] + 0.7152 * mean_o[1] + 0.0722 * mean_o[2], 1e-6);
-            for (int c = 0; c < 3; ++c)
-                g[c] = float(std::clamp((corrected[c] + eps) / (mean_o[c] + eps), 1.0 / a.max_gain, double(a.max_gain)));
-        }
+#pragma omp for schedule(static)
+        for (int y = 0; y < h; y += 2)
+            for (int c = 0; c < 3; ++c) gains.pad_edges(c, y);
+    }
+
     // Smoothed gains: the range weight switches from pixel to pixel, a colour blotch
     // does not. With the same range weight, so that a region's correction stays in it.
-    if (a.smooth_sigma_px > 0) {
-        const int r = int(std::ceil(2 * a.smooth_sigma_px)), side = 2 * r + 1;
+    if (smooth_radius > 0) {
+        const int side = 2 * smooth_radius + 1;
         std::vector<float> near(size_t(side) * side);
-        for (int i = -r; i <= r; ++i)
-            for (int j = -r; j <= r; ++j)
-                near[size_t(i + r) * side + (j + r)] =
+        for (int i = -smooth_radius; i <= smooth_radius; ++i)
+            for (int j = -smooth_radius; j <= smooth_radius; ++j)
+                near[size_t(i + smooth_radius) * side + (j + smooth_radius)] =
                     std::exp(-0.5f * float(i * i + j * j) / (a.smooth_sigma_px * a.smooth_sigma_px));
-        std::vector<float> smooth(gains.size());
-#pragma omp parallel for schedule(dynamic, 4)
-        for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x) {
-                const float* gp = &guide[(size_t(y) * w + x) * 3];
-                double W = 0, G[3] = {0, 0, 0};
-                for (int qy = std::max(y - r, 0); qy <= std::min(y + r, h - 1); ++qy)
-                    for (int qx = std::max(x - r, 0); qx <= std::min(x + r, w - 1); ++qx) {
-                        const size_t q = size_t(qy) * w + qx;
-                        const float* gq = &guide[q * 3];
-                        const float d0 = gq[0] - gp[0], d1 = gq[1] - gp[1], d2 = gq[2] - gp[2];
-                        const float wt = near[size_t(qy - y + r) * side + (qx - x + r)] *
-                                         range((d0 * d0 + d1 * d1 + d2 * d2) * inv_range);
-                        W += wt;
-                        for (int c = 0; c < 3; ++c) G[c] += wt * gains[q * 3 + c];
+#pragma omp parallel
+        {
+            float sums[4][block];
+#pragma omp for collapse(2) schedule(dynamic, 4)
+            for (int y = 0; y < h; ++y)
+                for (int b = 0; b < blocks; ++b) {
+                    const int x0 = b * block, n = std::min(block, w - x0);
+                    for (auto& row : sums) std::fill_n(row, n, 0.f);
+                    float *Ws = sums[0], *G0 = sums[1], *G1 = sums[2], *G2 = sums[3];
+                    const float *p0 = guide.row(0, y) + x0, *p1 = guide.row(1, y) + x0, *p2 = guide.row(2, y) + x0;
+                    for (int dy = -smooth_radius; dy <= smooth_radius; ++dy) {
+                        const int qy = y + dy;
+                        if (qy < 0 || qy >= h || qy % 2 != 0) continue;  // the rows with gains
+                        for (int dx = -smooth_radius; dx <= smooth_radius; ++dx) {
+                            const float s = near[size_t(dy + smooth_radius) * side + (dx + smooth_radius)];
+                            const float *q0 = guide.row(0, qy) + x0 + dx, *q1 = guide.row(1, qy) + x0 + dx,
+                                        *q2 = guide.row(2, qy) + x0 + dx;
+                            const float *g0 = gains.row(0, qy) + x0 + dx, *g1 = gains.row(1, qy) + x0 + dx,
+                                        *g2 = gains.row(2, qy) + x0 + dx;
+#pragma omp simd
+                            for (int x = 0; x < n; ++x) {
+                                const float d0 = q0[x] - p0[x], d1 = q1[x] - p1[x], d2 = q2[x] - p2[x];
+                                const float wt = s * range_weight((d0 * d0 + d1 * d1 + d2 * d2) * inv_range);
+                                Ws[x] += wt;
+                                G0[x] += wt * g0[x];
+                                G1[x] += wt * g1[x];
+                                G2[x] += wt * g2[x];
+                            }
+                        }
                     }
-                for (int c = 0; c < 3; ++c) smooth[(size_t(y) * w + x) * 3 + c] = float(G[c] / W);
-            }
-        gains = std::move(smooth);
+                    for (int x = 0; x < n; ++x)
+                        for (int c = 0; c < 3; ++c)
+                            smooth[(size_t(y) * w + x0 + x) * 3 + c] = sums[1 + c][x] / Ws[x];
+                }
+        }
+    } else {
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                for (int c = 0; c < 3; ++c) smooth[(size_t(y) * w + x) * 3 + c] = gains.row(c, y - y % 2)[x];
     }
 
     int64_t changed = 0;
@@ -132,7 +235,7 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             float* o = output.at(x, y);
-            const float* g = &gains[(size_t(y) * w + x) * 3];
+            const float* g = &smooth[(size_t(y) * w + x) * 3];
             const float before[3] = {o[0], o[1], o[2]};
             float after[3] = {o[0] * g[0], o[1] * g[1], o[2] * g[2]};
             const float y_before = luminance(before), y_after = luminance(after);

@@ -17,6 +17,7 @@
 #include "image_view.h"
 
 #include <cstdint>
+#include <vector>
 
 namespace specden::core {
 
@@ -28,11 +29,17 @@ struct ColourAnchor {
     float max_gain = 1.15f;       ///< each channel's gain within [1 / max, max]
 };
 
+/// Working memory (15 frame-sized float planes) that a caller denoising frame after
+/// frame keeps, so that only the first frame allocates it.
+struct ColourAnchorScratch {
+    std::vector<float> floats;
+};
+
 /// Corrects `output` (RGB, the same size as `input`) in place; `exposure` scales
 /// linear values to the display encoding of the range weight (the filter's
 /// exposure). Non-finite input values count as the output's. Returns how many
-/// pixels changed by more than 0.1 %.
+/// pixels changed by more than 0.1 %. Without `scratch` it allocates its own.
 int64_t anchor_colour(const ImageView& input, const ImageView& output, float exposure,
-                      const ColourAnchor& anchor = {});
+                      const ColourAnchor& anchor = {}, ColourAnchorScratch* scratch = nullptr);
 
 }  // namespace specden::core

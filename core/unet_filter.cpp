@@ -220,7 +220,8 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     if (m_model.demodulates()) remodulate(dst, in.albedo);
     // Before the gate, which then keeps a grey region exactly grey.
     if (m_options.anchor_colour)
-        report.anchored_pixels = anchor_colour(in.color, dst, auto_exposure(dst), m_options.anchor);
+        report.anchored_pixels =
+            anchor_colour(in.color, dst, auto_exposure(dst), m_options.anchor, &m_anchor_scratch);
     // After the rotations too: they make a wholly grey input grey, the gate also a
     // grey region beside coloured ones. A kernel-predicting network is grey already.
     if (m_options.keep_grey && !m_model.net().kernel_predicting())

@@ -100,6 +100,7 @@ private:
     mutable Engine m_engine;
     DataType m_dtype;
     std::unique_ptr<Network> m_network;
+    ColourAnchorScratch m_anchor_scratch;  ///< kept from frame to frame, as the network's arena
     int m_net_width = 0, m_net_height = 0;
     int m_overlap_px = -1;
 };
