@@ -81,7 +81,8 @@ Wrapped wrap(py::array a, const char* name, std::initializer_list<int> channels,
 
 specden::Options options_from(const std::string& mode, const std::string& precision, float exposure,
                               int max_memory_mb, const std::optional<std::string>& model,
-                              const std::optional<std::string>& mc_model, const std::optional<bool>& symmetric)
+                              const std::optional<std::string>& mc_model, const std::optional<bool>& symmetric,
+                              const std::optional<bool>& anchor)
 {
     specden::Options o;
     o.mode = mode;
@@ -92,6 +93,7 @@ specden::Options options_from(const std::string& mode, const std::string& precis
     if (model) (mode == "single" ? o.single_model : mode == "fast" ? o.fast_model : o.model) = *model;
     if (mc_model) o.mc_model = *mc_model;
     if (symmetric) o.symmetric = *symmetric ? 1 : 0;
+    if (anchor) o.anchor = *anchor ? 1 : 0;
     return o;
 }
 
@@ -218,13 +220,14 @@ PYBIND11_MODULE(specden, m)
                            "Loads the models once; run() denoises one frame. For hosts that run per frame.")
         .def(py::init([](const std::string& mode, const std::string& precision, float exposure,
                          int max_memory_mb, const std::optional<std::string>& model,
-                         const std::optional<std::string>& mc_model, const std::optional<bool>& symmetric) {
+                         const std::optional<std::string>& mc_model, const std::optional<bool>& symmetric,
+                         const std::optional<bool>& anchor) {
                  return std::make_unique<PyDenoiser>(
-                     options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric));
+                     options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric, anchor));
              }),
              py::kw_only(), py::arg("mode") = "single", py::arg("precision") = "auto", py::arg("exposure") = 0.f,
              py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(), py::arg("mc_model") = py::none(),
-             py::arg("symmetric") = py::none())
+             py::arg("symmetric") = py::none(), py::arg("anchor") = py::none())
         .def("run", &PyDenoiser::run, py::arg("color"), py::arg("albedo") = py::none(),
              py::arg("normal") = py::none(), py::arg("depth") = py::none(), py::kw_only(),
              py::arg("variance") = py::none(), py::arg("spp") = 0, py::arg("progress") = py::none(),
@@ -241,17 +244,19 @@ PYBIND11_MODULE(specden, m)
            const std::optional<py::array>& depth, const std::optional<py::array>& variance, int spp,
            const std::string& mode, const std::string& precision, float exposure, int max_memory_mb,
            const std::optional<std::string>& model, const std::optional<std::string>& mc_model,
-           const std::optional<bool>& symmetric, const py::object& progress) {
-            PyDenoiser d(options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric));
+           const std::optional<bool>& symmetric, const std::optional<bool>& anchor, const py::object& progress) {
+            PyDenoiser d(options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric, anchor));
             return d.run(color, albedo, normal, depth, variance, spp, progress);
         },
         py::arg("color"), py::arg("albedo") = py::none(), py::arg("normal") = py::none(),
         py::arg("depth") = py::none(), py::kw_only(), py::arg("variance") = py::none(), py::arg("spp") = 0,
         py::arg("mode") = "single", py::arg("precision") = "auto",
         py::arg("exposure") = 0.f, py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(),
-        py::arg("mc_model") = py::none(), py::arg("symmetric") = py::none(), py::arg("progress") = py::none(),
+        py::arg("mc_model") = py::none(), py::arg("symmetric") = py::none(), py::arg("anchor") = py::none(),
+        py::arg("progress") = py::none(),
         "Denoises colour (H x W x 3 or x 4; float16, float32 or float64; any strides) with optional albedo,\n"
         "normal (H x W x 3) and depth (H x W or H x W x 1); variance (H x W x 3, per sample, with spp) picks\n"
         "the model with the variance feature where one is installed. Returns a float32 array of colour's shape.\n"
+        "symmetric and anchor (None: the mode's default) are the command's :symmetric= and :anchor=.\n"
         "progress(network, done, total) is called after each tile; returning False cancels (specden.Cancelled).");
 }

@@ -76,6 +76,18 @@ def test_grey_stays_grey_and_symmetric_can_be_turned_off(inputs):
     assert np.abs(averaged - one_pass).mean() > 1e-3 * np.abs(averaged).mean()
 
 
+def test_anchor_is_on_by_default_and_can_be_turned_off(inputs):
+    default = specden.denoise(**inputs, precision="fp32")
+    np.testing.assert_array_equal(default, command_rgb("--denoise:precision=fp32"))
+    off = specden.denoise(**inputs, precision="fp32", anchor=False)
+    np.testing.assert_array_equal(off, command_rgb("--denoise:precision=fp32:anchor=0"))
+    assert np.abs(default - off).max() > 0
+    # The anchor moves colour, not luminance.
+    weights = np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
+    luma_change = np.abs(default @ weights - off @ weights) / np.maximum(off @ weights, 1e-3)
+    assert np.median(luma_change) < 1e-4
+
+
 def test_variance_with_spp_equals_the_command_on_the_whole_file(inputs):
     variance = channels(FIXTURE, ["Variance.R", "Variance.G", "Variance.B"])
     with pytest.raises(ValueError, match="spp"):
