@@ -45,8 +45,9 @@ TEST_CASE("models: against the truth inside the glass sphere, the default does n
     // after a sigma = 4 px blur) estimate the error against the truth, not against
     // the reference's own speckle. Measured (fp32): the default trained with the mix
     // had MSE 495 and a colour shift 1.13x the noisy input's, worse than the input;
-    // the squared-error defaults 430 and 0.918x (stage 7), 436 and 0.930x (stage 8,
-    // shipped). The bounds fail the first.
+    // the squared-error defaults 430 and 0.918x (stage 7), 436 and 0.930x (stage 8),
+    // and stage 8 with the colour anchor (shipped) 440 and 0.656x. The bounds fail the
+    // first, and the shift bound the default without its anchor.
     Options opt;
     opt.precision = "fp32";
     auto pipeline = load_pipeline(opt, {true, true, true});
