@@ -49,6 +49,30 @@ struct PaddedPlanes {
 
 float luminance(const float* c) { return 0.2126f * c[0] + 0.7152f * c[1] + 0.0722f * c[2]; }
 
+/// The weight of tap q for pixel p: spatial weight times how alike the two look.
+inline float tap_weight(float spatial, float q0, float q1, float q2, float p0, float p1, float p2, float inv_range)
+{
+    const float d0 = q0 - p0, d1 = q1 - p1, d2 = q2 - p2;
+    return spatial * range_weight((d0 * d0 + d1 * d1 + d2 * d2) * inv_range);
+}
+
+/// Scales `o` by the gains `g`, then back to its own luminance; true where it moved.
+bool apply_gains(float* o, const float* g)
+{
+    const float before[3] = {o[0], o[1], o[2]};
+    float after[3] = {o[0] * g[0], o[1] * g[1], o[2] * g[2]};
+    const float y_before = luminance(before), y_after = luminance(after);
+    if (!(y_after > 1e-8f)) return false;  // nothing to keep the luminance of
+    const float keep = y_before / y_after;
+    bool moved = false;
+    for (int c = 0; c < 3; ++c) {
+        after[c] *= keep;
+        moved |= std::fabs(after[c] - before[c]) > 1e-3f * std::max(std::fabs(before[c]), 1e-6f);
+        o[c] = after[c];
+    }
+    return moved;
+}
+
 }  // namespace
 
 int64_t anchor_colour(const ImageView& input, const ImageView& output, float exposure, const ColourAnchor& a,
@@ -77,17 +101,16 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
 
     // Planes: the guide (display-encoded output, 0..1: the range weight compares pixels
     // as they are seen), the input (non-finite values replaced by the output's, so
-    // they add neither colour nor noise), the output, the gains and the smoothed gains.
+    // they add neither colour nor noise), the output and the gains.
     // In one scratch buffer that a caller running frame after frame keeps: every value
     // is written before it is read, and fresh pages cost more than the taps.
     ColourAnchorScratch local;
     ColourAnchorScratch& mem = scratch ? *scratch : local;
     const size_t plane_set = PaddedPlanes::floats(w, h, pad, 3);
-    if (mem.floats.size() < 4 * plane_set + size_t(w) * h * 3) mem.floats.resize(4 * plane_set + size_t(w) * h * 3);
+    if (mem.floats.size() < 4 * plane_set) mem.floats.resize(4 * plane_set);
     float* base = mem.floats.data();
     PaddedPlanes guide(base, w, h, pad), noisy(base + plane_set, w, h, pad), net(base + 2 * plane_set, w, h, pad),
         gains(base + 3 * plane_set, w, h, pad);
-    float* const smooth = base + 4 * plane_set;
 #pragma omp parallel for schedule(static)
     for (int y = 0; y < h; ++y) {
         const ImageView row{output.at(0, y), w, 1, output.channels, output.pixel_stride, output.row_stride};
@@ -140,8 +163,7 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
                         const float *o0 = net.row(0, qy) + dx, *o1 = net.row(1, qy) + dx, *o2 = net.row(2, qy) + dx;
 #pragma omp simd
                         for (int x = 0; x < n; ++x) {
-                            const float d0 = q0[x] - p0[x], d1 = q1[x] - p1[x], d2 = q2[x] - p2[x];
-                            const float wt = s * range_weight((d0 * d0 + d1 * d1 + d2 * d2) * inv_range);
+                            const float wt = tap_weight(s, q0[x], q1[x], q2[x], p0[x], p1[x], p2[x], inv_range);
                             const float wt2 = wt * wt;
                             Ws[x] += wt;
                             N0[x] += wt * n0[x];
@@ -180,8 +202,10 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
             for (int c = 0; c < 3; ++c) gains.pad_edges(c, y);
     }
 
-    // Smoothed gains: the range weight switches from pixel to pixel, a colour blotch
-    // does not. With the same range weight, so that a region's correction stays in it.
+    // Smoothed gains, applied as they are made: the range weight switches from pixel to
+    // pixel, a colour blotch does not. With the same range weight, so that a region's
+    // correction stays in it. `net` keeps the output as it was, so writing it is safe.
+    int64_t changed = 0;
     if (smooth_radius > 0) {
         const int side = 2 * smooth_radius + 1;
         std::vector<float> near(size_t(side) * side);
@@ -192,7 +216,7 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
 #pragma omp parallel
         {
             float sums[4][block];
-#pragma omp for collapse(2) schedule(dynamic, 4)
+#pragma omp for collapse(2) schedule(dynamic, 4) reduction(+ : changed)
             for (int y = 0; y < h; ++y)
                 for (int b = 0; b < blocks; ++b) {
                     const int x0 = b * block, n = std::min(block, w - x0);
@@ -210,8 +234,8 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
                                         *g2 = gains.row(2, qy) + x0 + dx;
 #pragma omp simd
                             for (int x = 0; x < n; ++x) {
-                                const float d0 = q0[x] - p0[x], d1 = q1[x] - p1[x], d2 = q2[x] - p2[x];
-                                const float wt = s * range_weight((d0 * d0 + d1 * d1 + d2 * d2) * inv_range);
+                                const float wt =
+                                    tap_weight(s, q0[x], q1[x], q2[x], p0[x], p1[x], p2[x], inv_range);
                                 Ws[x] += wt;
                                 G0[x] += wt * g0[x];
                                 G1[x] += wt * g1[x];
@@ -219,36 +243,20 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
                             }
                         }
                     }
-                    for (int x = 0; x < n; ++x)
-                        for (int c = 0; c < 3; ++c)
-                            smooth[(size_t(y) * w + x0 + x) * 3 + c] = sums[1 + c][x] / Ws[x];
+                    for (int x = 0; x < n; ++x) {
+                        const float g[3] = {G0[x] / Ws[x], G1[x] / Ws[x], G2[x] / Ws[x]};
+                        changed += apply_gains(output.at(x0 + x, y), g);
+                    }
                 }
         }
     } else {
-        for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x)
-                for (int c = 0; c < 3; ++c) smooth[(size_t(y) * w + x) * 3 + c] = gains.row(c, y - y % 2)[x];
-    }
-
-    int64_t changed = 0;
 #pragma omp parallel for reduction(+ : changed) schedule(static)
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            float* o = output.at(x, y);
-            const float* g = &smooth[(size_t(y) * w + x) * 3];
-            const float before[3] = {o[0], o[1], o[2]};
-            float after[3] = {o[0] * g[0], o[1] * g[1], o[2] * g[2]};
-            const float y_before = luminance(before), y_after = luminance(after);
-            if (!(y_after > 1e-8f)) continue;  // nothing to keep the luminance of
-            const float keep = y_before / y_after;
-            bool moved = false;
-            for (int c = 0; c < 3; ++c) {
-                after[c] *= keep;
-                moved |= std::fabs(after[c] - before[c]) > 1e-3f * std::max(std::fabs(before[c]), 1e-6f);
-                o[c] = after[c];
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const float g[3] = {gains.row(0, y - y % 2)[x], gains.row(1, y - y % 2)[x], gains.row(2, y - y % 2)[x]};
+                changed += apply_gains(output.at(x, y), g);
             }
-            changed += moved;
-        }
+    }
     return changed;
 }
 

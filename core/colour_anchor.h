@@ -29,7 +29,7 @@ struct ColourAnchor {
     float max_gain = 1.15f;       ///< each channel's gain within [1 / max, max]
 };
 
-/// Working memory (15 frame-sized float planes) that a caller denoising frame after
+/// Working memory (12 frame-sized float planes) that a caller denoising frame after
 /// frame keeps, so that only the first frame allocates it.
 struct ColourAnchorScratch {
     std::vector<float> floats;

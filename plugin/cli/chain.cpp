@@ -117,6 +117,13 @@ int to_count(const std::string& cmd, const std::string& what, const std::string&
     return n;
 }
 
+/// A 0|1 switch such as `--denoise:symmetric=1`, the error naming the value otherwise.
+int to_switch(const std::string& cmd, const std::string& what, const std::string& v)
+{
+    if (v != "0" && v != "1") SPECDEN_ERROR(cmd, ":", what, "=", v, ": expected 0 or 1");
+    return v == "1" ? 1 : 0;
+}
+
 float to_float(const std::string& cmd, const std::string& what, const std::string& v)
 {
     char* end = nullptr;
@@ -253,16 +260,8 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
         if (s.aux.samples_per_pixel <= 0) SPECDEN_ERROR("--denoise:spp=", m.at("spp"), ": expected a positive count");
     }
     if (m.count("varmodel")) opt.variance_model = m.at("varmodel");
-    if (m.count("symmetric")) {
-        const std::string v = m.at("symmetric");
-        if (v != "0" && v != "1") SPECDEN_ERROR("--denoise:symmetric=", v, ": expected 0 or 1");
-        opt.symmetric = v == "1" ? 1 : 0;
-    }
-    if (m.count("anchor")) {
-        const std::string v = m.at("anchor");
-        if (v != "0" && v != "1") SPECDEN_ERROR("--denoise:anchor=", v, ": expected 0 or 1");
-        opt.anchor = v == "1" ? 1 : 0;
-    }
+    if (m.count("symmetric")) opt.symmetric = to_switch("--denoise", "symmetric", m.at("symmetric"));
+    if (m.count("anchor")) opt.anchor = to_switch("--denoise", "anchor", m.at("anchor"));
     if (m.count("precision")) opt.precision = m.at("precision");
     if (m.count("exposure")) opt.exposure = to_float("--denoise", "exposure", m.at("exposure"));
     if (m.count("maxmem"))
