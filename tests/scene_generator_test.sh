@@ -38,6 +38,32 @@ for t in "$tmp"/a/scene_*/textures/*.png; do
   oiiotool "$t" --stats | grep -q 'Constant: Yes' && fail "$t is flat"
 done
 
+# --caustics: narrow-band emission lines in pbrt-v4's inline form, inside the visible range
+# (a line outside it would be scaled without bound by pbrt's photometric normalisation), two
+# or more glass objects, the same scene for the same seed, and a different one from the
+# plain generator's.
+$gen "$tmp/c" 7000 2 --caustics > /dev/null
+$gen "$tmp/c2" 7000 1 --caustics > /dev/null
+diff -r "$tmp/c/scene_7000" "$tmp/c2/scene_7000" > /dev/null || fail "--caustics seed 7000 gave two different scenes"
+$gen "$tmp/p" 7000 1 > /dev/null
+cmp -s "$tmp/c/scene_7000/scene.pbrt" "$tmp/p/scene_7000/scene.pbrt" && fail "--caustics changed nothing"
+for f in "$tmp"/c/scene_*/scene.pbrt; do
+  line=$(grep -o '"spectrum L" \[ [0-9. ]* \]' "$f" | head -1)
+  [ -n "$line" ] || fail "$f: no narrow-band emitter"
+  python3 - "$line" <<'PY' || fail "$f: a bad emission spectrum: $line"
+import sys
+v = [float(x) for x in sys.argv[1].split("[")[1].split("]")[0].split()]
+lam, val = v[0::2], v[1::2]
+assert all(a < b for a, b in zip(lam, lam[1:])), "wavelengths not increasing"
+peaks = [l for l, x in zip(lam, val) if x > 0]
+assert 1 <= len(peaks) <= 3 and all(430 <= p <= 640 for p in peaks), peaks
+# Narrow: every line is under 21 nm wide at its base.
+for i, x in enumerate(val):
+    if x > 0: assert lam[i + 1] - lam[i - 1] < 21, (lam[i - 1], lam[i + 1])
+PY
+  [ "$(grep -c '"dielectric" "spectrum eta" "glass-' "$f")" -ge 2 ] || fail "$f: fewer than two glass objects"
+done
+
 # Reserved seeds: refused with a message naming the range, and nothing written.
 if $gen "$tmp/r" 8999 3 > "$tmp/out.txt" 2>&1; then fail "seeds 8999-9001 were accepted"; fi
 grep -q "9000-9999 are reserved" "$tmp/out.txt" || fail "unclear refusal: $(cat "$tmp/out.txt")"
