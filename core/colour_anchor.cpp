@@ -56,14 +56,15 @@ inline float tap_weight(float spatial, float q0, float q1, float q2, float p0, f
     return spatial * range_weight((d0 * d0 + d1 * d1 + d2 * d2) * inv_range);
 }
 
-/// Scales `o` by the gains `g`, then back to its own luminance; true where it moved.
+/// Scales `o` by the channel gains `g[0..2]`, then to its own luminance times the
+/// luminance gain `g[3]`; true where it moved.
 bool apply_gains(float* o, const float* g)
 {
     const float before[3] = {o[0], o[1], o[2]};
     float after[3] = {o[0] * g[0], o[1] * g[1], o[2] * g[2]};
     const float y_before = luminance(before), y_after = luminance(after);
     if (!(y_after > 1e-8f)) return false;  // nothing to keep the luminance of
-    const float keep = y_before / y_after;
+    const float keep = y_before * g[3] / y_after;
     bool moved = false;
     for (int c = 0; c < 3; ++c) {
         after[c] *= keep;
@@ -81,9 +82,11 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
     if (input.width != output.width || input.height != output.height || input.channels < 3 || output.channels < 3)
         SPECDEN_ERROR("colour anchor: input ", input.width, "x", input.height, "x", input.channels, " and output ",
                       output.width, "x", output.height, "x", output.channels, " do not match");
-    if (!(a.sigma_px > 0) || a.stride_px < 1 || !(a.range_sigma > 0) || !(a.max_gain >= 1))
+    if (!(a.sigma_px > 0) || a.stride_px < 1 || !(a.range_sigma > 0) || !(a.max_gain >= 1) ||
+        !(a.max_luminance_gain >= 1))
         SPECDEN_ERROR("colour anchor: sigma ", a.sigma_px, ", stride ", a.stride_px, ", range sigma ", a.range_sigma,
-                      " and max gain ", a.max_gain, " must be positive (the gain at least 1)");
+                      ", max gain ", a.max_gain, " and max luminance gain ", a.max_luminance_gain,
+                      " must be positive (the gains at least 1)");
     const int w = output.width, h = output.height;
     if (w == 0 || h == 0) return 0;
 
@@ -107,7 +110,8 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
     ColourAnchorScratch local;
     ColourAnchorScratch& mem = scratch ? *scratch : local;
     const size_t plane_set = PaddedPlanes::floats(w, h, pad, 3);
-    if (mem.floats.size() < 4 * plane_set) mem.floats.resize(4 * plane_set);
+    const size_t gain_set = PaddedPlanes::floats(w, h, pad, 4);  // R, G, B and luminance
+    if (mem.floats.size() < 3 * plane_set + gain_set) mem.floats.resize(3 * plane_set + gain_set);
     float* base = mem.floats.data();
     PaddedPlanes guide(base, w, h, pad), noisy(base + plane_set, w, h, pad), net(base + 2 * plane_set, w, h, pad),
         gains(base + 3 * plane_set, w, h, pad);
@@ -190,16 +194,29 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
                         const double keep = diff * diff > 0 ? std::clamp(1.0 - var / (diff * diff), 0.0, 1.0) : 0.0;
                         corrected[c] = mean_o[c] + keep * diff;
                     }
-                    const double eps =
-                        1e-4 * std::max(0.2126 * mean_o[0] + 0.7152 * mean_o[1] + 0.0722 * mean_o[2], 1e-6);
+                    const double luma_o = 0.2126 * mean_o[0] + 0.7152 * mean_o[1] + 0.0722 * mean_o[2];
+                    const double eps = 1e-4 * std::max(luma_o, 1e-6);
                     for (int c = 0; c < 3; ++c)
                         gains.row(c, y)[x0 + x] = float(
                             std::clamp((corrected[c] + eps) / (mean_o[c] + eps), 1.0 / a.max_gain, double(a.max_gain)));
+                    // The luminance the same way, its mean's variance from the channels'.
+                    const double luma_diff = 0.2126 * (double(sums[1][x]) / Ws[x] - mean_o[0]) +
+                                             0.7152 * (double(sums[2][x]) / Ws[x] - mean_o[1]) +
+                                             0.0722 * (double(sums[3][x]) / Ws[x] - mean_o[2]);
+                    const double luma_var =
+                        (0.2126 * 0.2126 * sums[7][x] + 0.7152 * 0.7152 * sums[8][x] + 0.0722 * 0.0722 * sums[9][x]) /
+                        (double(Ws[x]) * Ws[x]);
+                    const double luma_keep = luma_diff * luma_diff > 0
+                                                 ? std::clamp(1.0 - luma_var / (luma_diff * luma_diff), 0.0, 1.0)
+                                                 : 0.0;
+                    gains.row(3, y)[x0 + x] = float(std::clamp((luma_o + luma_keep * luma_diff + eps) / (luma_o + eps),
+                                                               1.0 / a.max_luminance_gain,
+                                                               double(a.max_luminance_gain)));
                 }
             }
 #pragma omp for schedule(static)
         for (int y = 0; y < h; y += 2)
-            for (int c = 0; c < 3; ++c) gains.pad_edges(c, y);
+            for (int c = 0; c < 4; ++c) gains.pad_edges(c, y);
     }
 
     // Smoothed gains, applied as they are made: the range weight switches from pixel to
@@ -215,13 +232,13 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
                     std::exp(-0.5f * float(i * i + j * j) / (a.smooth_sigma_px * a.smooth_sigma_px));
 #pragma omp parallel
         {
-            float sums[4][block];
+            float sums[5][block];
 #pragma omp for collapse(2) schedule(dynamic, 4) reduction(+ : changed)
             for (int y = 0; y < h; ++y)
                 for (int b = 0; b < blocks; ++b) {
                     const int x0 = b * block, n = std::min(block, w - x0);
                     for (auto& row : sums) std::fill_n(row, n, 0.f);
-                    float *Ws = sums[0], *G0 = sums[1], *G1 = sums[2], *G2 = sums[3];
+                    float *Ws = sums[0], *G0 = sums[1], *G1 = sums[2], *G2 = sums[3], *G3 = sums[4];
                     const float *p0 = guide.row(0, y) + x0, *p1 = guide.row(1, y) + x0, *p2 = guide.row(2, y) + x0;
                     for (int dy = -smooth_radius; dy <= smooth_radius; ++dy) {
                         const int qy = y + dy;
@@ -231,7 +248,7 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
                             const float *q0 = guide.row(0, qy) + x0 + dx, *q1 = guide.row(1, qy) + x0 + dx,
                                         *q2 = guide.row(2, qy) + x0 + dx;
                             const float *g0 = gains.row(0, qy) + x0 + dx, *g1 = gains.row(1, qy) + x0 + dx,
-                                        *g2 = gains.row(2, qy) + x0 + dx;
+                                        *g2 = gains.row(2, qy) + x0 + dx, *g3 = gains.row(3, qy) + x0 + dx;
 #pragma omp simd
                             for (int x = 0; x < n; ++x) {
                                 const float wt =
@@ -240,11 +257,12 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
                                 G0[x] += wt * g0[x];
                                 G1[x] += wt * g1[x];
                                 G2[x] += wt * g2[x];
+                                G3[x] += wt * g3[x];
                             }
                         }
                     }
                     for (int x = 0; x < n; ++x) {
-                        const float g[3] = {G0[x] / Ws[x], G1[x] / Ws[x], G2[x] / Ws[x]};
+                        const float g[4] = {G0[x] / Ws[x], G1[x] / Ws[x], G2[x] / Ws[x], G3[x] / Ws[x]};
                         changed += apply_gains(output.at(x0 + x, y), g);
                     }
                 }
@@ -253,7 +271,8 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
 #pragma omp parallel for reduction(+ : changed) schedule(static)
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x) {
-                const float g[3] = {gains.row(0, y - y % 2)[x], gains.row(1, y - y % 2)[x], gains.row(2, y - y % 2)[x]};
+                const int gy = y - y % 2;
+                const float g[4] = {gains.row(0, gy)[x], gains.row(1, gy)[x], gains.row(2, gy)[x], gains.row(3, gy)[x]};
                 changed += apply_gains(output.at(x, y), g);
             }
     }

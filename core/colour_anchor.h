@@ -10,8 +10,12 @@
 // the display-encoded output), shrinks N - O towards 0 by its noise (James-Stein:
 // a difference that the input's noise explains is not corrected), and scales the
 // output's R, G, B by the ratio of the corrected mean to O, bounded and smoothed
-// (with the same range weight, so a region's correction stays in it), keeping each
-// pixel's luminance. The correction is smooth, so the network's detail stays.
+// (with the same range weight, so a region's correction stays in it).
+// The local mean luminance is corrected the same way, by a gain of its own: a network
+// trained on L1-type losses darkens sparse bright caustics (the median of their
+// samples) and can overshoot bright refractions, and the input's mean has neither bias.
+// Every gain is smooth and applied by multiplication, so the network's detail stays,
+// and one luminance gain for R, G and B keeps a grey pixel grey.
 #pragma once
 
 #include "image_view.h"
@@ -27,9 +31,10 @@ struct ColourAnchor {
     float range_sigma = 0.08f;    ///< on the output's display encoding, 0..1
     float smooth_sigma_px = 2.f;  ///< Gaussian, times the range weight, on the per-pixel gains
     float max_gain = 1.15f;       ///< each channel's gain within [1 / max, max]
+    float max_luminance_gain = 1.25f;  ///< the luminance gain's bound; 1 keeps each pixel's luminance
 };
 
-/// Working memory (12 frame-sized float planes) that a caller denoising frame after
+/// Working memory (13 frame-sized float planes) that a caller denoising frame after
 /// frame keeps, so that only the first frame allocates it.
 struct ColourAnchorScratch {
     std::vector<float> floats;

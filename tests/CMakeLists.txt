@@ -51,10 +51,11 @@ target_compile_definitions(specden_tests PRIVATE
   SPECDEN_MIN_TEXTURE_DETAIL_ENERGY=0.2
   # The colour-only model on the grid: it gains 3.6 dB (fp32; the mix-trained one 3.3).
   SPECDEN_MIN_COLOUR_ONLY_TEXTURE_GAIN_DB=2.3
-  # The default against the truth in the glass crop (glass64_ref_b.exr): measured 440
-  # and 0.656x the input's colour shift with the colour anchor; without it 436 and 0.930x
-  # (stage 8), which the shift bound now fails; the mix-trained default 495, 1.13x.
-  SPECDEN_MAX_GLASS_TRUTH_MSE=465
+  # The default against the truth in the glass crop (glass64_ref_b.exr): measured 358
+  # and 0.634x the input's colour shift with the colour anchor's luminance gain; 440 and
+  # 0.656x with colour gains alone, which the MSE bound fails; without the anchor 436
+  # and 0.930x (stage 8), which the shift bound fails; the mix-trained default 495, 1.13x.
+  SPECDEN_MAX_GLASS_TRUTH_MSE=400
   SPECDEN_MAX_GLASS_SHIFT_RATIO=0.8)
 doctest_discover_tests(specden_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// The colour anchor (core/colour_anchor.h): a hue that the input's own pixels do not
-// support is taken back to theirs, luminance and edges kept; noise alone moves nothing.
+// The colour anchor (core/colour_anchor.h): a hue or a brightness that the input's own
+// pixels do not support is taken back to theirs, detail and edges kept; noise alone
+// moves little.
 #include "core/colour_anchor.h"
 #include "core/error.h"
 
@@ -80,12 +81,18 @@ TEST_CASE("colour anchor: a hue shift is taken back to the colour of the input, 
     const double error_after = hue_error(output, 0, W / 2 - 16, beige);
     MESSAGE("beige hue error " << error_before << " -> " << error_after);
     CHECK(error_after < 0.3 * error_before);
-    // Every pixel keeps its luminance: the network's detail is untouched.
-    double worst_luma = 0;
-    for (size_t p = 0; p < output.size(); p += 3)
-        worst_luma = std::max(worst_luma, double(std::fabs(luminance(&output[p]) - luminance(&before[p]))) /
-                                              luminance(&before[p]));
-    CHECK(worst_luma < 1e-5);
+    // The luminance was right, and the input's noise about it (40 % of the blue's
+    // luminance per pixel) is mostly not taken for a difference: what gets through is
+    // smooth and about the noise of the window's mean (4 % here).
+    double worst_luma = 0, mean_luma = 0;
+    for (size_t p = 0; p < output.size(); p += 3) {
+        const double d = std::fabs(luminance(&output[p]) - luminance(&before[p])) / luminance(&before[p]);
+        worst_luma = std::max(worst_luma, d);
+        mean_luma += d / (W * H);
+    }
+    MESSAGE("relative luminance change: mean " << mean_luma << ", largest " << worst_luma);
+    CHECK(mean_luma < 0.01);
+    CHECK(worst_luma < 0.07);
     // The blue half was right: noise alone moves it little, and no more beside the edge
     // (where a window without the range weight would pull the beige in) than away from it.
     auto blue_change = [&](int x0, int x1) {
@@ -111,6 +118,60 @@ TEST_CASE("colour anchor: a hue shift is taken back to the colour of the input, 
     // Noise alone leaves about 0.02 here; a plain Gaussian on the gains carried the
     // beige's correction over the edge: 0.053.
     CHECK(std::fabs(pull) < 0.035);
+}
+
+TEST_CASE("colour anchor: a region left too dark is brightened to the input's level, its texture kept")
+{
+    // A fine texture (a 2-px checker of +-20 %) on the beige half; the output is that
+    // texture, noise-free but 12 % too dark (a network's median of sparse bright
+    // samples), and right on the blue half.
+    std::vector<float> truth = truth_image();
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W / 2; ++x)
+            for (int c = 0; c < 3; ++c) truth[(size_t(y) * W + x) * 3 + c] *= ((x / 2 + y / 2) % 2) ? 1.2f : 0.8f;
+    std::vector<float> input = noisy(truth, 0.05f, 13), output = truth;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W / 2; ++x)
+            for (int c = 0; c < 3; ++c) output[(size_t(y) * W + x) * 3 + c] *= 0.88f;
+
+    core::anchor_colour(view(input), view(output), 1.f);
+    // Away from the edge the mean luminance is back to within 2 % of the truth's, and
+    // the checker is kept: each pixel's ratio to the truth is nearly the same.
+    double ratio_sum = 0, ratio_sq = 0;
+    int n = 0;
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W / 2 - 16; ++x, ++n) {
+            const double r = luminance(&output[(size_t(y) * W + x) * 3]) / luminance(&truth[(size_t(y) * W + x) * 3]);
+            ratio_sum += r;
+            ratio_sq += r * r;
+        }
+    const double mean = ratio_sum / n, spread = std::sqrt(std::max(ratio_sq / n - mean * mean, 0.0));
+    MESSAGE("beige half: luminance / truth " << mean << " (spread " << spread << "), was 0.88");
+    CHECK(std::fabs(mean - 1) < 0.02);
+    CHECK(spread < 0.02);
+    // The blue half was right and stays so, beside the edge too: the beige's gain does
+    // not cross it (a window without the range weight brightens the blue by 8 %
+    // there).
+    double worst = 0, at_edge = 0;
+    for (int y = 0; y < H; ++y)
+        for (int x = W / 2; x < W; ++x) {
+            const double d = double(luminance(&output[(size_t(y) * W + x) * 3])) / luminance(blue) - 1;
+            worst = std::max(worst, std::fabs(d));
+            if (x < W / 2 + 4) at_edge += d / (4.0 * H);
+        }
+    MESSAGE("blue half: mean luminance change " << at_edge << " beside the edge, largest " << worst);
+    CHECK(std::fabs(at_edge) < 0.01);
+    CHECK(worst < 0.05);
+
+    // With the luminance gain bounded to 1, the luminance is kept pixel for pixel.
+    std::vector<float> kept = truth;
+    for (float& v : kept) v *= 0.88f;
+    const std::vector<float> before = kept;
+    core::ColourAnchor colour_only;
+    colour_only.max_luminance_gain = 1.f;
+    core::anchor_colour(view(input), view(kept), 1.f, colour_only);
+    for (size_t p = 0; p < kept.size(); p += 3)
+        REQUIRE(std::fabs(luminance(&kept[p]) - luminance(&before[p])) <= 1e-5f * luminance(&before[p]));
 }
 
 TEST_CASE("colour anchor: a grey frame stays exactly grey and an output equal to its input is kept")

@@ -46,8 +46,10 @@ TEST_CASE("models: against the truth inside the glass sphere, the default does n
     // the reference's own speckle. Measured (fp32): the default trained with the mix
     // had MSE 495 and a colour shift 1.13x the noisy input's, worse than the input;
     // the squared-error defaults 430 and 0.918x (stage 7), 436 and 0.930x (stage 8),
-    // and stage 8 with the colour anchor (shipped) 440 and 0.656x. The bounds fail the
-    // first, and the shift bound the default without its anchor.
+    // stage 8 with the colour anchor's colour gains 440 and 0.656x, and with its
+    // luminance gain too (shipped) 358 and 0.634x. The bounds fail the first, the shift
+    // bound the default without its anchor, and the MSE bound the anchor without its
+    // luminance gain.
     Options opt;
     opt.precision = "fp32";
     auto pipeline = load_pipeline(opt, {true, true, true});

@@ -82,10 +82,15 @@ def test_anchor_is_on_by_default_and_can_be_turned_off(inputs):
     off = specden.denoise(**inputs, precision="fp32", anchor=False)
     np.testing.assert_array_equal(off, command_rgb("--denoise:precision=fp32:anchor=0"))
     assert np.abs(default - off).max() > 0
-    # The anchor moves colour, not luminance.
-    weights = np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)
-    luma_change = np.abs(default @ weights - off @ weights) / np.maximum(off @ weights, 1e-3)
-    assert np.median(luma_change) < 1e-4
+    # On this glass crop it takes the output closer to the two references' mean
+    # (tonemapped squared error 0.0049 -> 0.0045).
+    refs = [channels(os.path.join(DATA, name), ["R", "G", "B"]) for name in ("glass64_ref.exr", "glass64_ref_b.exr")]
+    def tonemapped(x):
+        x = np.maximum(x, 0)
+        return (x / (1 + x)) ** (1 / 2.2)
+    truth = tonemapped(0.5 * (refs[0] + refs[1]))
+    error = {name: np.mean((tonemapped(x) - truth) ** 2) for name, x in (("on", default), ("off", off))}
+    assert error["on"] < 0.95 * error["off"], error
 
 
 def test_variance_with_spp_equals_the_command_on_the_whole_file(inputs):
