@@ -36,8 +36,8 @@ struct FilterOptions {
     /// (grey_gate.h): equal channels stay equal in one pass. Off only to measure
     /// what the network itself does.
     bool keep_grey = true;
-    /// Take the output's local mean colour back to the input's where they differ by
-    /// more than its noise (colour_anchor.h).
+    /// Take the output's local mean colour and luminance back to the input's where
+    /// they differ by more than its noise (colour_anchor.h).
     bool anchor_colour = false;
     ColourAnchor anchor;
     /// Called after each tile; long runs show it, and it may cancel them.

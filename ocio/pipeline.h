@@ -45,7 +45,8 @@ struct PipelineOptions {
     bool symmetric = false;
     bool symmetric_fast = false;  ///< the same for the preview network
     /// The colour anchor (core/colour_anchor.h) on SRd's and the all-in-one network's
-    /// output: not on the preview network (speed) nor on mc (its luminance is used).
+    /// output: not on the preview network (speed) nor on mc (whose luminance the merge
+    /// uses: with the anchor's luminance gain that is untried).
     bool anchor_colour = false;
 };
 

@@ -47,7 +47,7 @@ int run_eval(const std::vector<std::string>& args)
         .defaultval("");
     ap.arg("--model FILE").help("SRd weights (default: shipped srd)").defaultval("");
     ap.arg("--variance-model FILE").dest("variance_model").help("SRd weights trained with variance, for renders that have it (none ships)").defaultval("");
-    ap.arg("--anchor 0|1").help("Anchor the colour networks' local mean colour to the input's (see --denoise:anchor)").defaultval("1");
+    ap.arg("--anchor 0|1").help("Anchor the colour networks' local mean colour and luminance to the input's (see --denoise:anchor)").defaultval("1");
     ap.arg("--symmetric 0|1").help("Average the colour networks over the rotations of R, G, B (see --denoise:symmetric; default as there)").defaultval("auto");
     ap.arg("--mc-model FILE").dest("mc_model").help("Secondary denoiser weights (default: shipped mc)").defaultval("");
     ap.arg("--fast-model FILE").dest("fast_model").help("Preview network weights: adds its row (default: models/fast.safetensors if present)").defaultval("");

@@ -94,9 +94,9 @@ struct Options {
     /// (the grey gate). -1 (default): on in every mode but "fast", whose point is
     /// speed; 0: off; 1: on.
     int symmetric = -1;
-    /// Take the colour network's local mean colour back to the input's where the two
-    /// differ by more than the input's noise (a weighted average of the input's own
-    /// pixels is an unbiased colour estimate; see the README's Results). -1 (default):
+    /// Take the colour network's local mean colour and luminance back to the input's
+    /// where the two differ by more than the input's noise (a weighted average of the
+    /// input's own pixels is an unbiased estimate; see the README's Results). -1 (default):
     /// on in every mode but "fast"; 0: off; 1: on (but not in "fast" or "mc").
     int anchor = -1;
     /// Progress and cancellation for every run (see Progress).
