@@ -41,18 +41,22 @@ target_compile_definitions(specden_tests PRIVATE
   # what they measured when shipped (+8.9 dB merged PSNR, 5.8x lower SRd chroma MSE).
   SPECDEN_MIN_PSNR_GAIN_DB=8.5
   SPECDEN_MIN_CHROMA_FACTOR=5.5
-  # The default network on the grid fixture (texture64_*), measured: the shipped
+  # The default network on the grid fixture (texture64_*), measured: stage 8 of the
   # all-in-one +6.04 dB, detail energy 0.31, correlation 0.91 (stage 7 before it +5.67,
   # 0.26, 0.89; the mix-trained one +5.8, 0.30, 0.89; an L2 stage trained without our
   # image-textured scenes +5.3, 0.23);
   # MC, colour only, erases the grid (0.08, 0.51) and fails both detail bounds.
+  # The default (stage 9, trained with 8 new scenes, 3 of them image-textured like 5001):
+  # +8.53 dB, detail energy 0.84, correlation 0.93; stage 8 (+6.35, 0.33) fails both.
+  SPECDEN_MIN_DEFAULT_TEXTURE_PSNR_GAIN_DB=7.5
+  SPECDEN_MIN_DEFAULT_TEXTURE_DETAIL_ENERGY=0.6
   SPECDEN_MIN_TEXTURE_PSNR_GAIN_DB=5.0
   SPECDEN_MIN_TEXTURE_DETAIL_CORR=0.8
   SPECDEN_MIN_TEXTURE_DETAIL_ENERGY=0.2
   # The colour-only model on the grid: it gains 3.6 dB (fp32; the mix-trained one 3.3).
   SPECDEN_MIN_COLOUR_ONLY_TEXTURE_GAIN_DB=2.3
-  # The default against the truth in the glass crop (glass64_ref_b.exr): measured 358
-  # and 0.634x the input's colour shift with the colour anchor's luminance gain; 440 and
+  # The default against the truth in the glass crop (glass64_ref_b.exr): measured 360
+  # and 0.638x (stage 9; stage 8 358 and 0.634x) with the colour anchor's luminance gain; 440 and
   # 0.656x with colour gains alone, which the MSE bound fails; without the anchor 436
   # and 0.930x (stage 8), which the shift bound fails; the mix-trained default 495, 1.13x.
   SPECDEN_MAX_GLASS_TRUTH_MSE=400

@@ -47,9 +47,9 @@ TEST_CASE("models: against the truth inside the glass sphere, the default does n
     // had MSE 495 and a colour shift 1.13x the noisy input's, worse than the input;
     // the squared-error defaults 430 and 0.918x (stage 7), 436 and 0.930x (stage 8),
     // stage 8 with the colour anchor's colour gains 440 and 0.656x, and with its
-    // luminance gain too (shipped) 358 and 0.634x. The bounds fail the first, the shift
-    // bound the default without its anchor, and the MSE bound the anchor without its
-    // luminance gain.
+    // luminance gain too 358 and 0.634x; stage 9 with it (shipped) 360 and 0.638x.
+    // The bounds fail the first, the shift bound the default without its anchor, and
+    // the MSE bound the anchor without its luminance gain.
     Options opt;
     opt.precision = "fp32";
     auto pipeline = load_pipeline(opt, {true, true, true});
@@ -89,6 +89,10 @@ TEST_CASE("models: the default output keeps the texture the albedo shows, which 
     CHECK(single.psnr - noisy.psnr >= SPECDEN_MIN_TEXTURE_PSNR_GAIN_DB);
     CHECK(single.detail_corr >= SPECDEN_MIN_TEXTURE_DETAIL_CORR);
     CHECK(single.detail_energy >= SPECDEN_MIN_TEXTURE_DETAIL_ENERGY);
+    // The default trained on more image-textured scenes keeps far more of it than the
+    // models for fewer AOVs (trained before those scenes), which the bounds above serve.
+    CHECK(single.psnr - noisy.psnr >= SPECDEN_MIN_DEFAULT_TEXTURE_PSNR_GAIN_DB);
+    CHECK(single.detail_energy >= SPECDEN_MIN_DEFAULT_TEXTURE_DETAIL_ENERGY);
     // The secondary denoiser sees colour only and erases the grid: the bounds fail it.
     CHECK_FALSE(mc.detail_corr >= SPECDEN_MIN_TEXTURE_DETAIL_CORR);
     CHECK_FALSE(mc.detail_energy >= SPECDEN_MIN_TEXTURE_DETAIL_ENERGY);
