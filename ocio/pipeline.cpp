@@ -93,7 +93,11 @@ Pipeline::Pipeline(PipelineModels models, const PipelineOptions& options)
     core::FilterOptions preview = options.filter;
     preview.rotate_channels = options.symmetric_fast;
     m_srd = core::FilterSet(std::move(models.srd), colour);
-    m_mc = core::FilterSet(std::move(models.mc), options.filter);
+    // mc too: the merge takes its luminance, and the anchor's luminance gain corrects
+    // that where it strays from the input's local mean (merge 0.90x / 0.83x the error).
+    core::FilterOptions luminance = options.filter;
+    luminance.anchor_colour = options.anchor_colour;
+    m_mc = core::FilterSet(std::move(models.mc), luminance);
     m_single = core::FilterSet(std::move(models.single), colour);
     m_fast = core::FilterSet(std::move(models.fast), preview);
 }

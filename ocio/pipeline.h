@@ -44,9 +44,8 @@ struct PipelineOptions {
     /// FilterOptions::rotate_channels.
     bool symmetric = false;
     bool symmetric_fast = false;  ///< the same for the preview network
-    /// The colour anchor (core/colour_anchor.h) on SRd's and the all-in-one network's
-    /// output: not on the preview network (speed) nor on mc (whose luminance the merge
-    /// uses: with the anchor's luminance gain that is untried).
+    /// The colour anchor (core/colour_anchor.h) on SRd's, mc's and the all-in-one
+    /// network's output: not on the preview network (speed).
     bool anchor_colour = false;
 };
 

@@ -174,6 +174,42 @@ TEST_CASE("ocio: a missing or invalid config, or an unknown colour space, is a c
     CHECK_THROWS_WITH_AS(ocio::parse_mode("blend"), doctest::Contains("unknown mode \"blend\""), Error);
 }
 
+TEST_CASE("pipeline: the colour anchor runs on SRd and on MC, whose luminance the merge takes, and not on the preview")
+{
+    const core::Model srd = core::Model::untrained(core::UNetDesc::srd(), core::Features::all(),
+                                                   core::TransferKind::Linear, 1);
+    const core::Model mc = core::Model::untrained(core::UNetDesc::balanced(), core::Features{},
+                                                  core::TransferKind::Linear, 2);
+    const core::Model fast = core::Model::untrained(core::UNetDesc::fast(), core::Features::all(),
+                                                    core::TransferKind::Linear, 3);
+    const int w = 24, h = 20;
+    const size_t n = size_t(w) * h;
+    std::vector<float> color = test::random_values(n * 3, 4, 0.f, 2.f), albedo(n * 3, 0.5f),
+                       normal(n * 3, 0.f), depth(n, 1.f), out(n * 3);
+    core::InputImages in;
+    in.color = ImageView::packed(color.data(), w, h, 3);
+    in.albedo = ImageView::packed(albedo.data(), w, h, 3);
+    in.normal = ImageView::packed(normal.data(), w, h, 3);
+    in.depth = ImageView::packed(depth.data(), w, h, 1);
+    for (bool anchor : {true, false}) {
+        CAPTURE(anchor);
+        ocio::PipelineOptions po;
+        po.filter.precision = core::Precision::FP32;
+        po.anchor_colour = anchor;
+        ocio::Pipeline pipeline({{srd}, {mc}, {}, {fast}}, po);
+        const ocio::PipelineReport merged = pipeline.run(ocio::Mode::Merged, in, ImageView::packed(out.data(), w, h, 3));
+        REQUIRE(merged.srd.has_value());
+        REQUIRE(merged.mc.has_value());
+        // -1: the anchor did not run; an untrained network's output is far from its
+        // input, so where it runs it changes pixels.
+        CHECK((merged.srd->anchored_pixels > 0) == anchor);
+        CHECK((merged.mc->anchored_pixels > 0) == anchor);
+        const ocio::PipelineReport preview = pipeline.run(ocio::Mode::Fast, in, ImageView::packed(out.data(), w, h, 3));
+        REQUIRE(preview.fast.has_value());
+        CHECK(preview.fast->anchored_pixels == -1);
+    }
+}
+
 TEST_CASE("pipeline: keep-luma keeps the input's Y - merged takes Y from MC and UV from SRd")
 {
     // Linear transfer keeps untrained outputs moderate; with PU they reach ~1e5, and

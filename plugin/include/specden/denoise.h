@@ -97,7 +97,7 @@ struct Options {
     /// Take the colour network's local mean colour and luminance back to the input's
     /// where the two differ by more than the input's noise (a weighted average of the
     /// input's own pixels is an unbiased estimate; see the README's Results). -1 (default):
-    /// on in every mode but "fast"; 0: off; 1: on (but not in "fast" or "mc").
+    /// on in every mode but "fast"; 0: off; 1: on (but not in "fast").
     int anchor = -1;
     /// Progress and cancellation for every run (see Progress).
     Progress progress;
