@@ -56,6 +56,16 @@ inline float tap_weight(float spatial, float q0, float q1, float q2, float p0, f
     return spatial * range_weight((d0 * d0 + d1 * d1 + d2 * d2) * inv_range);
 }
 
+/// The gain that takes a local mean `mean` of the output towards the input's, mean +
+/// diff, bounded to [1 / bound, bound]: positive-part James-Stein, keeping the part of
+/// the difference that the input's noise (`var`, the variance of its weighted mean)
+/// does not explain. `eps` keeps a black region's gain finite.
+inline float anchored_gain(double mean, double diff, double var, double eps, float bound)
+{
+    const double keep = diff * diff > 0 ? std::clamp(1.0 - var / (diff * diff), 0.0, 1.0) : 0.0;
+    return float(std::clamp((mean + keep * diff + eps) / (mean + eps), 1.0 / bound, double(bound)));
+}
+
 /// Scales `o` by the channel gains `g[0..2]`, then to its own luminance times the
 /// luminance gain `g[3]`; true where it moved.
 bool apply_gains(float* o, const float* g)
@@ -184,34 +194,22 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
                 }
                 for (int x = 0; x < n; ++x) {
                     // The centre tap always weighs 1: W > 0.
-                    double mean_o[3], corrected[3];
+                    constexpr double luma[3] = {0.2126, 0.7152, 0.0722};
+                    const double W = Ws[x], W2 = W * W;
+                    double mean_o[3], diff[3], luma_o = 0, luma_diff = 0, luma_var = 0;
                     for (int c = 0; c < 3; ++c) {
-                        mean_o[c] = double(sums[4 + c][x]) / Ws[x];
-                        const double diff = double(sums[1 + c][x]) / Ws[x] - mean_o[c];
-                        const double var = double(sums[7 + c][x]) / (double(Ws[x]) * Ws[x]);
-                        // Positive-part James-Stein: keep the part of the difference that the
-                        // input's noise (the variance of its weighted mean) does not explain.
-                        const double keep = diff * diff > 0 ? std::clamp(1.0 - var / (diff * diff), 0.0, 1.0) : 0.0;
-                        corrected[c] = mean_o[c] + keep * diff;
+                        mean_o[c] = double(sums[4 + c][x]) / W;
+                        diff[c] = double(sums[1 + c][x]) / W - mean_o[c];
+                        luma_o += luma[c] * mean_o[c];
+                        luma_diff += luma[c] * diff[c];
+                        // The luminance mean's variance from the channels' (their noise taken as independent).
+                        luma_var += luma[c] * luma[c] * sums[7 + c][x];
                     }
-                    const double luma_o = 0.2126 * mean_o[0] + 0.7152 * mean_o[1] + 0.0722 * mean_o[2];
                     const double eps = 1e-4 * std::max(luma_o, 1e-6);
                     for (int c = 0; c < 3; ++c)
-                        gains.row(c, y)[x0 + x] = float(
-                            std::clamp((corrected[c] + eps) / (mean_o[c] + eps), 1.0 / a.max_gain, double(a.max_gain)));
-                    // The luminance the same way, its mean's variance from the channels'.
-                    const double luma_diff = 0.2126 * (double(sums[1][x]) / Ws[x] - mean_o[0]) +
-                                             0.7152 * (double(sums[2][x]) / Ws[x] - mean_o[1]) +
-                                             0.0722 * (double(sums[3][x]) / Ws[x] - mean_o[2]);
-                    const double luma_var =
-                        (0.2126 * 0.2126 * sums[7][x] + 0.7152 * 0.7152 * sums[8][x] + 0.0722 * 0.0722 * sums[9][x]) /
-                        (double(Ws[x]) * Ws[x]);
-                    const double luma_keep = luma_diff * luma_diff > 0
-                                                 ? std::clamp(1.0 - luma_var / (luma_diff * luma_diff), 0.0, 1.0)
-                                                 : 0.0;
-                    gains.row(3, y)[x0 + x] = float(std::clamp((luma_o + luma_keep * luma_diff + eps) / (luma_o + eps),
-                                                               1.0 / a.max_luminance_gain,
-                                                               double(a.max_luminance_gain)));
+                        gains.row(c, y)[x0 + x] =
+                            anchored_gain(mean_o[c], diff[c], sums[7 + c][x] / W2, eps, a.max_gain);
+                    gains.row(3, y)[x0 + x] = anchored_gain(luma_o, luma_diff, luma_var / W2, eps, a.max_luminance_gain);
                 }
             }
 #pragma omp for schedule(static)

@@ -87,17 +87,17 @@ Pipeline::Pipeline(PipelineModels models, const PipelineOptions& options)
     : m_progress(options.progress), m_symmetric(options.symmetric), m_config(options.ocio_config),
       m_yuv(m_config, options.working_space, options.yuv_space)
 {
-    core::FilterOptions colour = options.filter;
+    // The anchor on every network but the preview (speed); on mc too, whose luminance
+    // the merge takes: its luminance gain corrects that where it strays from the
+    // input's local mean (merge 0.90x / 0.83x the error).
+    core::FilterOptions anchored = options.filter;
+    anchored.anchor_colour = options.anchor_colour;
+    core::FilterOptions colour = anchored;
     colour.rotate_channels = options.symmetric;
-    colour.anchor_colour = options.anchor_colour;
     core::FilterOptions preview = options.filter;
     preview.rotate_channels = options.symmetric_fast;
     m_srd = core::FilterSet(std::move(models.srd), colour);
-    // mc too: the merge takes its luminance, and the anchor's luminance gain corrects
-    // that where it strays from the input's local mean (merge 0.90x / 0.83x the error).
-    core::FilterOptions luminance = options.filter;
-    luminance.anchor_colour = options.anchor_colour;
-    m_mc = core::FilterSet(std::move(models.mc), luminance);
+    m_mc = core::FilterSet(std::move(models.mc), anchored);
     m_single = core::FilterSet(std::move(models.single), colour);
     m_fast = core::FilterSet(std::move(models.fast), preview);
 }
