@@ -23,12 +23,15 @@ void check_kernel(int k, const PlaneShape& s)
 
 int support_radius_px(int k, int scales)
 {
-    // A pixel of scale s (f = 2^s) is the mean of an aligned f x f block; a full-
-    // resolution pixel takes the value of its block's filtered pixel, which reads r
-    // blocks to either side: at most f * (r + 1) - 1 pixels away. The coarsest decides.
+    // One scale reads r pixels to either side. With more, a pixel of scale s (f = 2^s)
+    // is the mean of an aligned f x f block, and the bilinear upsampling of each finer
+    // scale reads one coarse pixel beyond the block a fine pixel lies in: summed over
+    // the scales that is under 2 coarsest pixels, plus the coarsest kernel's r and the
+    // pixel's own block, so at most (r + 3) * f - 1 pixels away. The coarsest decides.
     SPECDEN_CHECK(k >= 1 && scales >= 1);
+    if (scales == 1) return radius(k);
     const int f = 1 << (scales - 1);
-    return (radius(k) + 1) * f - 1;
+    return (radius(k) + 3) * f - 1;
 }
 
 void apply(const float* logits, int k, const float* image, const PlaneShape& s, float* out, float* weights)
@@ -159,30 +162,67 @@ void downsample_backward(const float* d_dst, const PlaneShape& s, float* d_src)
         }
 }
 
+namespace {
+
+/// The two coarse rows (or columns) a fine one at `j` blends in bilinear 2x
+/// upsampling, weights 3/4 and 1/4: coarse pixel i's centre lies between fine
+/// pixels 2i and 2i + 1, so an even j leans on i - 1, an odd one on i + 1 (clamped).
+struct BilinearTaps {
+    int near, far;
+};
+
+inline BilinearTaps bilinear_taps(int j, int coarse_n)
+{
+    const int i = j / 2;
+    return {i, clamp_index(j % 2 == 0 ? i - 1 : i + 1, coarse_n)};
+}
+
+constexpr float near_weight = 0.75f, far_weight = 0.25f;
+
+}  // namespace
+
 void upsample(const float* src, const PlaneShape& s, float* dst)
 {
     const int hh = half_size(s.height), hw = half_size(s.width);
 #pragma omp parallel for collapse(2) schedule(static)
     for (int c = 0; c < s.channels; ++c)
         for (int y = 0; y < s.height; ++y) {
-            const float* in = src + (size_t(c) * hh + y / 2) * hw;
+            const BilinearTaps ty = bilinear_taps(y, hh);
+            const float* near_row = src + (size_t(c) * hh + ty.near) * hw;
+            const float* far_row = src + (size_t(c) * hh + ty.far) * hw;
             float* out = dst + size_t(c) * s.plane() + size_t(y) * s.width;
-            for (int x = 0; x < s.width; ++x) out[x] = in[x / 2];
+            for (int x = 0; x < s.width; ++x) {
+                const BilinearTaps tx = bilinear_taps(x, hw);
+                const float near_v = near_weight * near_row[tx.near] + far_weight * near_row[tx.far];
+                const float far_v = near_weight * far_row[tx.near] + far_weight * far_row[tx.far];
+                out[x] = near_weight * near_v + far_weight * far_v;
+            }
         }
 }
 
 void upsample_backward(const float* d_dst, const PlaneShape& s, float* d_src)
 {
     const int hh = half_size(s.height), hw = half_size(s.width);
-#pragma omp parallel for collapse(2) schedule(static)
-    for (int c = 0; c < s.channels; ++c)
-        for (int y = 0; y < hh; ++y) {
-            float* out = d_src + (size_t(c) * hh + y) * hw;
-            for (int sy = 2 * y; sy < std::min(2 * y + 2, s.height); ++sy) {
-                const float* g = d_dst + size_t(c) * s.plane() + size_t(sy) * s.width;
-                for (int x = 0; x < s.width; ++x) out[x / 2] += g[x];
+    // Scatter each fine gradient to the four coarse pixels it read; channels are
+    // independent, so threads split them and never write the same value.
+#pragma omp parallel for schedule(static)
+    for (int c = 0; c < s.channels; ++c) {
+        float* d = d_src + size_t(c) * hh * hw;
+        for (int y = 0; y < s.height; ++y) {
+            const BilinearTaps ty = bilinear_taps(y, hh);
+            const float* g = d_dst + size_t(c) * s.plane() + size_t(y) * s.width;
+            float* near_row = d + size_t(ty.near) * hw;
+            float* far_row = d + size_t(ty.far) * hw;
+            for (int x = 0; x < s.width; ++x) {
+                const BilinearTaps tx = bilinear_taps(x, hw);
+                const float gn = near_weight * g[x], gf = far_weight * g[x];
+                near_row[tx.near] += near_weight * gn;
+                near_row[tx.far] += far_weight * gn;
+                far_row[tx.near] += near_weight * gf;
+                far_row[tx.far] += far_weight * gf;
             }
         }
+    }
 }
 
 void combine_scales(const float* fine, const float* coarse, const float* alpha, const PlaneShape& s, float* out)

@@ -58,7 +58,9 @@ void downsample(const float* src, const PlaneShape& shape, float* dst);
 /// Adds the gradient of downsample()'s input, given that of its output, to `d_src`.
 void downsample_backward(const float* d_dst, const PlaneShape& shape, float* d_src);
 
-/// Nearest-neighbour 2x upsampling of `src` (half_size of `shape`) to `shape`.
+/// Bilinear 2x upsampling of `src` (half_size of `shape`) to `shape`, the coarse
+/// pixels' centres in the middle of their 2x2 blocks and edges clamped: nearest
+/// upsampling would leave the coarse scales' 2x2 and 4x4 blocks in the output.
 void upsample(const float* src, const PlaneShape& shape, float* dst);
 /// Adds the gradient of upsample()'s input, given that of its output (`shape`).
 void upsample_backward(const float* d_dst, const PlaneShape& shape, float* d_src);

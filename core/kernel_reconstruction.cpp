@@ -62,6 +62,13 @@ void reconstruct(const ReconstructionDesc& d, const float* head, const float* co
     st.filtered.assign(size_t(S), {});
     st.combined.assign(size_t(S), {});
     st.alpha.assign(size_t(S), {});
+    const TransferFunction tf(d.transfer);
+    std::vector<float> linear;
+    if (d.transfer != TransferKind::Linear) {
+        linear.assign(color, color + full.size());
+        tf.inverse_n(linear.data(), int(linear.size()));
+        color = linear.data();
+    }
     for (int s = 0; s < S; ++s) {
         // The full-resolution logits are the head's own planes: no copy of them.
         const float* scale_head = head + size_t(s) * taps * plane;
@@ -86,6 +93,7 @@ void reconstruct(const ReconstructionDesc& d, const float* head, const float* co
                        st.shapes[size_t(s)], st.combined[size_t(s)].data());
     }
     std::copy(st.combined[0].begin(), st.combined[0].end(), out);
+    tf.forward_n(out, int(full.size()));
 }
 
 void reconstruct_backward(const ReconstructionDesc& d, const ReconstructionState& st, const float* d_out,
@@ -95,8 +103,13 @@ void reconstruct_backward(const ReconstructionDesc& d, const ReconstructionState
     const PlaneShape full{d.channels, d.height, d.width};
     const size_t plane = full.plane();
     std::fill(d_head, d_head + size_t(d.head_channels()) * plane, 0.f);
-    // d_combined[s] flows into d_filtered[s], d_combined[s + 1] and d_alpha[s].
+    // From the transfer space back to linear radiance, then d_combined[s] flows into
+    // d_filtered[s], d_combined[s + 1] and d_alpha[s].
     std::vector<float> d_combined(d_out, d_out + full.size());
+    if (d.transfer != TransferKind::Linear) {
+        const TransferFunction tf(d.transfer);
+        for (size_t i = 0; i < d_combined.size(); ++i) d_combined[i] *= tf.slope(st.combined[0][i]);
+    }
     for (int s = 0; s < S; ++s) {
         const PlaneShape& sh = st.shapes[size_t(s)];
         std::vector<float> d_filtered;

@@ -10,25 +10,41 @@
 // the scale compositor. Every step either averages the colour's own values with
 // positive weights that sum to one or is linear in the colour, and none mixes
 // channels: a grey colour comes out grey.
+//
+// The colour arrives, and the result leaves, in the network's transfer space, but
+// the kernels average linear radiance: the mean of PU-compressed values is far below
+// the compressed mean where a few bright samples carry the signal (glass at 16 spp),
+// and biased per channel where that speckle is coloured. Averaging radiance keeps the
+// input's expected colour, which is the point of predicting kernels.
 #pragma once
 
 #include "kernel_filter.h"
+#include "transfer.h"
 
 #include <vector>
 
 namespace specden::core::kernel {
+
+/// The meaning a kernel-predicting network's head was trained for, kept in its
+/// description: 2 averages linear radiance with bilinear upsampling of the coarse
+/// scales. Version 1 (transfer-space averaging, nearest upsampling) is not run.
+constexpr int reconstruction_version = 2;
 
 struct ReconstructionDesc {
     int kernel_size = 5;
     int scales = 1;
     int height = 0, width = 0;
     int channels = 3;  ///< of the colour filtered
+    /// The encoding of the colour given and of the result (the kernels average its
+    /// linear radiance); Linear for colour that is radiance already.
+    TransferKind transfer = TransferKind::Linear;
 
     int head_channels() const { return scales * kernel_size * kernel_size + scales - 1; }
 };
 
-/// What forward() keeps for backward(): per scale its colour, softmax weights,
-/// filtered and combined images, and blend weights (the logits are not needed).
+/// What forward() keeps for backward(): per scale its (linear) colour, softmax
+/// weights, filtered and combined images, and blend weights (the logits are not
+/// needed); combined[0] is the linear result.
 struct ReconstructionState {
     std::vector<PlaneShape> shapes;  ///< colour shape per scale
     std::vector<std::vector<float>> color, weights, filtered, combined, alpha;
@@ -40,7 +56,8 @@ void reconstruct(const ReconstructionDesc& d, const float* head, const float* co
                  ReconstructionState* state = nullptr);
 
 /// Writes the gradient of the head (head_channels() planes) from that of the
-/// output; the colour is a constant (the noisy input).
+/// output (in the transfer space, as the output is); the colour is a constant (the
+/// noisy input).
 void reconstruct_backward(const ReconstructionDesc& d, const ReconstructionState& state, const float* d_out,
                           float* d_head);
 

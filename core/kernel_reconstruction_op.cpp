@@ -35,7 +35,8 @@ void KernelReconstruction::execute(Engine&)
     // the 77-channel head are a large part of a kernel network's cost (2.4x the
     // default's time per 720p frame); a reconstruction reading the blocked head in
     // place would remove them.
-    const kernel::ReconstructionDesc rd{m_desc.kernel_size, m_desc.scales, m_desc.head.height, m_desc.head.width, 3};
+    const kernel::ReconstructionDesc rd{m_desc.kernel_size, m_desc.scales, m_desc.head.height,
+                                        m_desc.head.width, 3, m_desc.transfer};
     const std::vector<float> head = unpack_planar(m_srcs.at(0).desc, rd.head_channels(), m_srcs.at(0).data);
     const std::vector<float> color = unpack_planar(m_srcs.at(1).desc, 3, m_srcs.at(1).data);
     std::vector<float> out(color.size());

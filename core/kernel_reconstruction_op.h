@@ -13,10 +13,12 @@ struct KernelReconstructionDesc {
     TensorDesc head;   ///< the head's output: kernel logits and blend weights
     TensorDesc input;  ///< the network's input; its first 3 channels are the colour
     int kernel_size = 5, scales = 1;
+    TransferKind transfer = TransferKind::PU;  ///< of the input's colour and of the result
 };
 
 /// Sources: {head, input}. Destination: the reconstructed colour, 3 channels padded
-/// to the channel block, in the network's (transfer-function) space.
+/// to the channel block, in the network's (transfer-function) space; the kernels
+/// average its linear radiance.
 class KernelReconstruction : public Op {
 public:
     explicit KernelReconstruction(const KernelReconstructionDesc& desc);

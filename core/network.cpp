@@ -116,7 +116,8 @@ TensorId Network::add_upsample(const std::string& name, TensorId src)
     return add_op(std::make_unique<Upsample>(UpsampleDesc{name, s.desc}, m_engine), {src}, info);
 }
 
-TensorId Network::add_kernel_reconstruction(TensorId head, TensorId input, int kernel_size, int scales)
+TensorId Network::add_kernel_reconstruction(TensorId head, TensorId input, int kernel_size, int scales,
+                                            TransferKind transfer)
 {
     const TensorInfo& h = m_tensors.at(head);
     SPECDEN_CHECK(h.scale == 1);
@@ -125,6 +126,7 @@ TensorId Network::add_kernel_reconstruction(TensorId head, TensorId input, int k
     d.input = m_tensors.at(input).desc;
     d.kernel_size = kernel_size;
     d.scales = scales;
+    d.transfer = transfer;
     TensorInfo info;
     info.segments = {3};
     // A pixel reads the head and the colour up to the coarsest kernel's support away.

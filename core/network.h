@@ -35,8 +35,10 @@ public:
     /// the result is a view spanning both.
     TensorId add_concat(TensorId a, TensorId b);
     /// The colour reconstructed by a kernel-predicting head (`head`'s kernel logits
-    /// and blend weights applied to the colour of `input`, the network's input).
-    TensorId add_kernel_reconstruction(TensorId head, TensorId input, int kernel_size, int scales);
+    /// and blend weights applied to the radiance of `input`'s colour, which `transfer`
+    /// encodes: the network's input).
+    TensorId add_kernel_reconstruction(TensorId head, TensorId input, int kernel_size, int scales,
+                                       TransferKind transfer);
     void add_output(TensorId src, TransferKind transfer);
 
     const TensorDesc& desc(TensorId id) const { return m_tensors.at(id).desc; }

@@ -150,6 +150,18 @@ SPECDEN_VECTOR_CLONES void TransferFunction::inverse_n(float* v, int n) const
     }
 }
 
+float TransferFunction::slope(float linear) const
+{
+    // forward is sign-symmetric, so its slope is even: that of |linear|.
+    const float y = std::fabs(linear);
+    if (m_kind == TransferKind::Linear) return 1.f;
+    if (y >= hdr_max) return 0.f;
+    if (m_kind == TransferKind::Log) return m_norm / (1.f + y);
+    if (y <= pu_y0) return pu_a * m_norm;
+    if (y <= pu_y1) return pu_b * pu_c * std::pow(y, pu_c - 1.f) * m_norm;
+    return pu_e / (y + pu_f) * m_norm;
+}
+
 float TransferFunction::forward(float linear) const
 {
     forward_n(&linear, 1);

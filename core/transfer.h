@@ -34,6 +34,10 @@ public:
     void forward_n(float* values, int n) const;
     void inverse_n(float* values, int n) const;
 
+    /// d forward / d linear at `linear`: what a gradient taken in network space is
+    /// multiplied by on its way back to linear radiance (0 beyond the clamp).
+    float slope(float linear) const;
+
 private:
     TransferKind m_kind;
     float m_norm;  // 1 / unnormalised forward(65504)

@@ -3,6 +3,7 @@
 
 #include "error.h"
 #include "json_fields.h"
+#include "kernel_reconstruction.h"
 
 namespace specden::core {
 
@@ -105,6 +106,7 @@ std::string UNetDesc::to_json() const
     if (kernel_predicting()) {
         j["kernel_size"] = kernel_size;
         j["kernel_scales"] = kernel_scales;
+        j["kernel_reconstruction"] = kernel::reconstruction_version;
     }
     return dump_json(j);
 }
@@ -148,6 +150,14 @@ UNetDesc UNetDesc::from_json(const std::string& text, const std::string& what)
         if (size > 15 || n > 7) SPECDEN_ERROR(what, ": kernel size ", size, " at ", n, " scales");
         d.kernel_size = int(size);
         d.kernel_scales = int(n);
+        // A head means what its reconstruction did in training: one trained for
+        // another would run without error and come out wrong.
+        const Json* version = json_find(j, "kernel_reconstruction");
+        const uint64_t v = version ? json_index(*version, what + " kernel_reconstruction") : 1;
+        if (v != uint64_t(kernel::reconstruction_version))
+            SPECDEN_ERROR(what, ": a kernel-predicting network trained for reconstruction ", v,
+                          " (1: kernels averaging network-space colour, nearest upsampling); this build runs ",
+                          kernel::reconstruction_version, " (linear radiance, bilinear upsampling): retrain it");
     }
     d.validate();
     return d;

@@ -82,7 +82,9 @@ TensorId UNetFilter::add_head(Network& net, TensorId input) const
 {
     const UNetDesc& d = m_model.net();
     const TensorId out = build_unet(net, d, input);
-    return d.kernel_predicting() ? net.add_kernel_reconstruction(out, input, d.kernel_size, d.kernel_scales) : out;
+    return d.kernel_predicting()
+               ? net.add_kernel_reconstruction(out, input, d.kernel_size, d.kernel_scales, m_model.transfer())
+               : out;
 }
 
 std::unique_ptr<Network> UNetFilter::build(int tile_width, int tile_height) const

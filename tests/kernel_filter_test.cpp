@@ -67,7 +67,7 @@ TEST_CASE("kernel filter: weights sum to one, so a constant stays constant, a gr
         for (int x = 3; x <= 7; ++x) box += noisy[size_t(s.plane()) + size_t(y) * s.width + x];
     CHECK(out[s.plane() + 4 * s.width + 5] == doctest::Approx(box / 25).epsilon(1e-5));
     CHECK(support_radius_px(5, 1) == 2);
-    CHECK(support_radius_px(5, 3) == 11);  // 4 px blocks, 2 blocks either side, and its own
+    CHECK(support_radius_px(5, 3) == 19);  // 4 px blocks: 2 either side, 2 of bilinear reach, its own
 }
 
 TEST_CASE("kernel filter: gradients of logits and image match finite differences")
@@ -95,7 +95,7 @@ TEST_CASE("kernel filter: gradients of logits and image match finite differences
     }
 }
 
-TEST_CASE("kernel filter: box downsampling and nearest upsampling have exact adjoints, odd sizes too")
+TEST_CASE("kernel filter: box downsampling and bilinear upsampling have exact adjoints, odd sizes too")
 {
     for (const std::pair<int, int> size : {std::pair{8, 6}, std::pair{7, 5}}) {
         const int h = size.first, w = size.second;  // no structured binding: clang cannot capture one
@@ -118,6 +118,13 @@ TEST_CASE("kernel filter: box downsampling and nearest upsampling have exact adj
     downsample(c.data(), s, d.data());
     upsample(d.data(), s, u.data());
     for (float v : u) CHECK(v == 2.f);
+    // Bilinear: a ramp of coarse pixels comes back a finer ramp inside, no 2x2 steps.
+    const PlaneShape row{1, 1, 8};
+    const std::vector<float> ramp{0.f, 4.f, 8.f, 12.f};
+    std::vector<float> fine(8);
+    upsample(ramp.data(), row, fine.data());
+    const std::vector<float> expected{0.f, 1.f, 3.f, 5.f, 7.f, 9.f, 11.f, 12.f};  // edges clamped
+    CHECK(fine == expected);
 }
 
 TEST_CASE("kernel filter: the scale compositor blends coarse low frequencies in, with exact gradients")
@@ -153,7 +160,7 @@ TEST_CASE("kernel filter: the scale compositor blends coarse low frequencies in,
 TEST_CASE("kernel filter: a two-scale reconstruction of an aligned crop with the support radius as margin is seam-free")
 {
     const int k = 5, scales = 3;
-    const PlaneShape s{3, 40, 44};
+    const PlaneShape s{3, 72, 76};
     const std::vector<float> image = test::random_values(s.size(), 60, 0.f, 1.f);
     // Logits and blend weights per scale, at each scale's resolution.
     std::vector<PlaneShape> shapes{s};
@@ -196,7 +203,7 @@ TEST_CASE("kernel filter: a two-scale reconstruction of an aligned crop with the
     // A crop starting at a multiple of 2^(scales - 1), reaching support_radius_px
     // beyond the pixels compared.
     const int margin = support_radius_px(k, scales);
-    const int x0 = 8, y0 = 4, cw = 28, ch = 32;
+    const int x0 = 8, y0 = 4, cw = 60, ch = 64;
     const PlaneShape cs{3, ch, cw};
     std::vector<float> crop(cs.size());
     for (int c = 0; c < 3; ++c)

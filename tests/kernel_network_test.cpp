@@ -65,23 +65,46 @@ core::FilterOptions fp32()
 
 TEST_CASE("kernel network: the multi-scale reconstruction's head gradient matches finite differences")
 {
-    const core::kernel::ReconstructionDesc d{3, 3, 11, 9, 3};
-    std::vector<float> head = test::random_values(size_t(d.head_channels()) * 99, 70, -1.5f, 1.5f);
-    const std::vector<float> color = test::random_values(3 * 99, 71, 0.f, 1.f);
-    const std::vector<float> g = test::random_values(3 * 99, 72);
-    std::vector<float> out(3 * 99);
-    auto loss = [&] {
-        core::kernel::reconstruct(d, head.data(), color.data(), out.data());
-        double s = 0;
-        for (size_t i = 0; i < out.size(); ++i) s += double(out[i]) * g[i];
-        return s;
-    };
-    core::kernel::ReconstructionState state;
-    core::kernel::reconstruct(d, head.data(), color.data(), out.data(), &state);
-    std::vector<float> d_head(head.size());
-    core::kernel::reconstruct_backward(d, state, g.data(), d_head.data());
-    // Every 7th: logits of every scale and the blend weights (the last planes).
-    test::check_gradient(head, d_head, loss, 7);
+    // Radiance given as it is, and PU-encoded as the network sees it (the kernels
+    // then average decoded radiance and the result is encoded again).
+    for (core::TransferKind transfer : {core::TransferKind::Linear, core::TransferKind::PU}) {
+        CAPTURE(core::name_of(transfer));
+        const core::kernel::ReconstructionDesc d{3, 3, 11, 9, 3, transfer};
+        std::vector<float> head = test::random_values(size_t(d.head_channels()) * 99, 70, -1.5f, 1.5f);
+        const std::vector<float> color = test::random_values(3 * 99, 71, 0.f, 0.6f);
+        const std::vector<float> g = test::random_values(3 * 99, 72);
+        std::vector<float> out(3 * 99);
+        auto loss = [&] {
+            core::kernel::reconstruct(d, head.data(), color.data(), out.data());
+            double s = 0;
+            for (size_t i = 0; i < out.size(); ++i) s += double(out[i]) * g[i];
+            return s;
+        };
+        core::kernel::ReconstructionState state;
+        core::kernel::reconstruct(d, head.data(), color.data(), out.data(), &state);
+        std::vector<float> d_head(head.size());
+        core::kernel::reconstruct_backward(d, state, g.data(), d_head.data());
+        // Every 7th: logits of every scale and the blend weights (the last planes).
+        test::check_gradient(head, d_head, loss, 7);
+    }
+}
+
+TEST_CASE("kernel network: kernels average radiance, not the encoded values")
+{
+    // One scale of box kernels (a zero head) over PU-encoded colour in which one pixel
+    // of 9 is bright: the result is the encoding of the radiance's mean, far above the
+    // mean of the encoded values, which would darken every sparse highlight.
+    const core::kernel::ReconstructionDesc d{3, 1, 3, 3, 1, core::TransferKind::PU};
+    const core::TransferFunction pu(core::TransferKind::PU);
+    std::vector<float> color(9, pu.forward(0.01f));
+    color[4] = pu.forward(9.1f);
+    const std::vector<float> head(size_t(d.head_channels()) * 9, 0.f);
+    std::vector<float> out(9);
+    core::kernel::reconstruct(d, head.data(), color.data(), out.data());
+    CHECK(pu.inverse(out[4]) == doctest::Approx((8 * 0.01f + 9.1f) / 9).epsilon(1e-4));
+    double encoded_mean = 0;
+    for (float v : color) encoded_mean += v / 9.0;
+    CHECK(pu.inverse(float(encoded_mean)) < 0.5f * pu.inverse(out[4]));
 }
 
 TEST_CASE("kernel network: the description round-trips and a wrong head is refused")
@@ -101,6 +124,14 @@ TEST_CASE("kernel network: the description round-trips and a wrong head is refus
     wrong = d;
     wrong.kernel_size = 4;
     CHECK_THROWS_WITH_AS(wrong.validate(), doctest::Contains("kernel size 4"), Error);
+    // A head trained for the first reconstruction (no version key) is refused by name.
+    std::string old = d.to_json();
+    const std::string key = ",\"kernel_reconstruction\":2";
+    REQUIRE(old.find(key) != std::string::npos);
+    old.erase(old.find(key), key.size());
+    CHECK_THROWS_WITH_AS(core::UNetDesc::from_json(old, "old.json"),
+                         doctest::Contains("old.json: a kernel-predicting network trained for reconstruction 1"),
+                         Error);
 }
 
 TEST_CASE("kernel network: the engine computes what the trainer's forward and reconstruction do")
@@ -116,7 +147,7 @@ TEST_CASE("kernel network: the engine computes what the trainer's forward and re
     net.set_input(0, im.views(), scale);
     net.forward();
     const core::UNetDesc& d = model.net();
-    const core::kernel::ReconstructionDesc rd{d.kernel_size, d.kernel_scales, 32, 32, 3};
+    const core::kernel::ReconstructionDesc rd{d.kernel_size, d.kernel_scales, 32, 32, 3, model.transfer()};
     std::vector<float> planar(3 * 32 * 32);
     core::kernel::reconstruct(rd, net.output().data(), net.input_values(3).data(), planar.data());
     // Network space (PU) to linear, as the output stage does.

@@ -32,6 +32,25 @@ TEST_CASE("transfer: PU and log invert, are monotone, symmetric and bounded")
     }
 }
 
+TEST_CASE("transfer: the slope is the derivative of forward, in every segment of PU")
+{
+    for (auto kind : {core::TransferKind::Linear, core::TransferKind::PU, core::TransferKind::Log}) {
+        const core::TransferFunction tf(kind);
+        CAPTURE(core::name_of(kind));
+        // PU's linear toe, power segment and log shoulder, and negative values (mirrored).
+        for (float y : {1e-6f, -1e-6f, 1e-4f, 0.01f, -0.02f, 0.1f, 1.f, 30.f, -500.f, 20000.f}) {
+            CAPTURE(y);
+            const double h = std::max(1e-9, std::fabs(double(y)) * 1e-3);
+            // In double through the float forward: a central difference of the curve.
+            const double numeric = (double(tf.forward(float(y + h))) - double(tf.forward(float(y - h)))) /
+                                   (double(float(y + h)) - double(float(y - h)));
+            CHECK(tf.slope(y) == doctest::Approx(numeric).epsilon(2e-3));
+            CHECK(tf.slope(y) > 0.f);
+        }
+    }
+    CHECK(core::TransferFunction(core::TransferKind::PU).slope(70000.f) == 0.f);  // clamped there
+}
+
 TEST_CASE("input statistics: auto exposure, depth range and non-finite counts")
 {
     std::vector<float> rgb(32 * 32 * 3, 0.5f);

@@ -121,8 +121,9 @@ StepResult Trainer::step()
     r.step = m_step;
     const UNetDesc& net = m_initial.net();
     if (net.kernel_predicting()) {
-        // The head's kernels filter the network-space colour; the loss sees the result.
-        const kernel::ReconstructionDesc rd{net.kernel_size, net.kernel_scales, s, s, 3};
+        // The head's kernels filter the colour's radiance; the loss sees the result
+        // in network space.
+        const kernel::ReconstructionDesc rd{net.kernel_size, net.kernel_scales, s, s, 3, tf.kind()};
         const size_t head = size_t(rd.head_channels()) * plane;
         const std::vector<float> color = m_net->input_values(3);
         std::vector<float> image(size_t(batch) * 3 * plane), grad(image.size()), d_head(out.size());
