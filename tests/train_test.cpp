@@ -204,6 +204,55 @@ TEST_CASE("losses: gradients match finite differences in double, MS-SSIM include
     CHECK(core::train::ms_ssim_loss<double>(x.data(), x.data(), 3, h, w, nullptr) == doctest::Approx(0.0).epsilon(1e-12));
 }
 
+TEST_CASE("losses: rel-l2 is minimised by the noisy targets' mean radiance, where l2 in PU space is not")
+{
+    using core::train::LossKind;
+    // One output value against ten noisy targets of one pixel (planar, 3 x 1 x 10 is
+    // 30 values; the same output everywhere): nine dark samples and a bright one, as
+    // in a 512-spp reference's caustic.
+    const core::TransferFunction pu(core::TransferKind::PU);
+    const int w = 10;
+    std::vector<double> y(3 * w), x(3 * w), grad(3 * w);
+    double mean = 0;
+    for (int c = 0; c < 3; ++c)
+        for (int i = 0; i < w; ++i) {
+            const float radiance = i == 4 ? 9.1f : 0.01f;
+            y[size_t(c) * w + i] = pu.forward(radiance);
+            mean += radiance / (3.0 * w);
+        }
+    auto summed_gradient = [&](LossKind kind, double at) {
+        core::train::LossOptions o;
+        o.kind = kind;
+        std::fill(x.begin(), x.end(), at);
+        CHECK(core::train::loss_and_gradient(o, x.data(), y.data(), 1, 1, w, grad.data()) > 0);
+        double g = 0;
+        for (double v : grad) g += v;
+        return g;
+    };
+    const double at_mean = pu.forward(float(mean));
+    // rel-l2's gradient vanishes at the mean radiance and points towards it from either side.
+    CHECK(std::fabs(summed_gradient(LossKind::RelL2, at_mean)) < 1e-4 * std::fabs(summed_gradient(LossKind::RelL2, 0.5 * at_mean)));
+    CHECK(summed_gradient(LossKind::RelL2, 0.9 * at_mean) < 0);
+    CHECK(summed_gradient(LossKind::RelL2, 1.1 * at_mean) > 0);
+    // l2 in PU space pushes the same output down: its minimiser, the mean of the
+    // encoded values, decodes to under half the mean radiance.
+    CHECK(summed_gradient(LossKind::L2, at_mean) > 0);
+    double encoded_mean = 0;
+    for (double v : y) encoded_mean += v / double(y.size());
+    CHECK(pu.inverse(float(encoded_mean)) < 0.5 * mean);
+    // With a linear "encoding" the gradient is 2 (x - y) / (|x| + 0.01)^2 / n.
+    core::train::LossOptions lin;
+    lin.kind = LossKind::RelL2;
+    lin.transfer = core::TransferKind::Linear;
+    std::vector<double> a{0.5, -0.2, 2.0}, b{0.3, 0.1, 2.0}, g(3);
+    core::train::loss_and_gradient(lin, a.data(), b.data(), 1, 1, 1, g.data());
+    for (int i = 0; i < 3; ++i) {
+        const double d = std::fabs(a[size_t(i)]) + 0.01;
+        CHECK(g[size_t(i)] == doctest::Approx(2 * (a[size_t(i)] - b[size_t(i)]) / (d * d) / 3).epsilon(1e-5));
+    }
+    CHECK(core::train::parse_loss("rel-l2") == LossKind::RelL2);
+}
+
 TEST_CASE("losses: the detail term charges softened texture, not a smooth error of the same size")
 {
     // A fine grid on all three channels, and two outputs with the same L1 error: the grid

@@ -17,16 +17,18 @@ const char* name_of(LossKind k)
     case LossKind::L2: return "l2";
     case LossKind::LumaChroma: return "luma-chroma";
     case LossKind::MixLumaChroma: return "mix-luma-chroma";
+    case LossKind::RelL2: return "rel-l2";
     }
     return "?";
 }
 
 LossKind parse_loss(const std::string& text)
 {
-    for (LossKind k : {LossKind::Mix, LossKind::L1, LossKind::L2, LossKind::LumaChroma, LossKind::MixLumaChroma})
+    for (LossKind k : {LossKind::Mix, LossKind::L1, LossKind::L2, LossKind::LumaChroma, LossKind::MixLumaChroma,
+                       LossKind::RelL2})
         if (text == name_of(k))
             return k;
-    SPECDEN_ERROR("unknown loss \"", text, "\" (expected mix, l1, l2, luma-chroma or mix-luma-chroma)");
+    SPECDEN_ERROR("unknown loss \"", text, "\" (expected mix, l1, l2, luma-chroma, mix-luma-chroma or rel-l2)");
 }
 
 namespace {
@@ -390,6 +392,27 @@ double colour_shift_l2(const LossOptions& o, const T* x, const T* y, int batch, 
     return k * sum;
 }
 
+/// rel-l2 (see LossKind): on radiance decoded from the network space; the gradient
+/// goes back through the decoding as 1 / slope of the encoding.
+template <class T>
+double relative_l2(const LossOptions& o, const T* x, const T* y, size_t count, T* grad)
+{
+    constexpr double eps = 0.01;
+    const TransferFunction tf(o.transfer);
+    double sum = 0;
+    for (size_t i = 0; i < count; ++i) {
+        const float out = tf.inverse(float(x[i])), target = tf.inverse(float(y[i]));
+        const double d = double(out) - double(target), w = 1.0 / ((std::fabs(double(out)) + eps) * (std::fabs(double(out)) + eps));
+        sum += d * d * w;
+        if (grad) {
+            const float slope = tf.slope(out);
+            // Outside the encoding's domain the decoding is clamped: no gradient there.
+            if (slope > 0 && std::fabs(double(x[i])) <= 1.0) grad[i] += T(2 * d * w / double(slope) / double(count));
+        }
+    }
+    return sum / double(count);
+}
+
 /// The kind's own loss; adds its gradient to `grad` (already zeroed).
 template <class T>
 double loss_without_detail(const LossOptions& o, const T* x, const T* y, int batch, int height, int width,
@@ -416,6 +439,8 @@ double loss_without_detail(const LossOptions& o, const T* x, const T* y, int bat
     }
     case LossKind::LumaChroma:
         return luma_chroma_l1(o, x, y, batch, height, width, grad, 1.0);
+    case LossKind::RelL2:
+        return relative_l2(o, x, y, count, grad);
     case LossKind::MixLumaChroma: {
         double loss = luma_chroma_l1(o, x, y, batch, height, width, grad, 1 - o.alpha);
         // Planes [channel][batch], so that each channel's planes are contiguous.

@@ -3,6 +3,8 @@
 // (transfer-function) space, each with its gradient written by hand.
 #pragma once
 
+#include "core/transfer.h"
+
 #include <array>
 #include <string>
 #include <vector>
@@ -15,7 +17,13 @@ namespace specden::core::train {
 /// mix-luma-chroma: Zhao's mix on the Y, U and V planes (U, V offset by 0.5 into
 /// MS-SSIM's unit range), weighted apart like luma-chroma: for a single network
 /// that must get luminance detail and chrominance right at once.
-enum class LossKind { Mix, L1, L2, LumaChroma, MixLumaChroma };
+/// rel-l2: Lehtinen et al. 2018's (Noise2Noise) relative squared error on linear
+/// radiance, (x - y)^2 / (|x| + 0.01)^2 per value with x, y decoded from the network
+/// space and the denominator held constant. Its minimiser under independent target
+/// noise is the target's mean radiance. A squared error in the network space
+/// converges to the mean of the encoded values instead, which for the speckle of a
+/// 512-spp reference's caustic (mostly dark, a few bright samples) is darker.
+enum class LossKind { Mix, L1, L2, LumaChroma, MixLumaChroma, RelL2 };
 
 const char* name_of(LossKind k);
 /// Throws specden::Error naming the value.
@@ -39,6 +47,9 @@ struct LossOptions {
     /// Row-major YUV-from-RGB matrix for LumaChroma; BT.709 until the caller sets it.
     std::array<double, 9> yuv_from_rgb = {0.2126,   0.7152,    0.0722,    -0.114572, -0.385428,
                                           0.5,      0.5,       -0.454153, -0.045847};
+    /// The network space's transfer function, which rel-l2 decodes (the trainer sets
+    /// the model's).
+    TransferKind transfer = TransferKind::PU;
 };
 
 /// MS-SSIM as Zhao et al. compute it for training: per pixel, the luminance term of

@@ -22,6 +22,7 @@ Trainer::Trainer(Model initial, const TrainerOptions& options, const CropSource&
       m_source(source), m_collective(collective && collective->size() > 1 ? collective : nullptr),
       m_local_batch(options.batch), m_prefetch(std::make_unique<Prefetch>())
 {
+    m_options.loss.transfer = m_initial.transfer();
     if (m_collective) {
         const int n = m_collective->size();
         if (options.batch % n != 0)

@@ -106,7 +106,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("--net NAME").help("srd, balanced, fast, balanced-kernel (kernel-predicting), or a JSON file with a network description").defaultval("srd");
     ap.arg("--features LIST").help("Input features: color,albedo,normal,depth (default; with --init, the model's own), variance; with --init, new ones start at weight 0").defaultval("");
     ap.arg("--transfer NAME").help("pu, log or linear").defaultval("pu");
-    ap.arg("--loss NAME").help("mix (0.84 MS-SSIM + 0.16 L1), l1, l2, luma-chroma or mix-luma-chroma (mix on Y, U, V)").defaultval("mix");
+    ap.arg("--loss NAME").help("mix (0.84 MS-SSIM + 0.16 L1), l1, l2, luma-chroma, mix-luma-chroma (mix on Y, U, V) or rel-l2 (Noise2Noise's relative squared error on radiance, unbiased under a noisy reference)").defaultval("mix");
     ap.arg("--luma-weight W").dest("luma_weight").help("luma-chroma, mix-luma-chroma: weight of Y").defaultval(1.0f);
     ap.arg("--chroma-weight W").dest("chroma_weight").help("luma-chroma, mix-luma-chroma: weight of U, V").defaultval(1.0f);
     ap.arg("--colour-shift-weight W").dest("colour_shift_weight").help("Adds W times the squared error of U, V after a sigma-4 blur (eval's colour shift): charges blotches and hue shifts (default 0: off)").defaultval(0.0f);
