@@ -399,13 +399,19 @@ double relative_l2(const LossOptions& o, const T* x, const T* y, size_t count, T
 {
     constexpr double eps = 0.01;
     const TransferFunction tf(o.transfer);
+    // Decoded in bulk: the scalar inverse() runs a whole vector block per value.
+    static thread_local std::vector<float> out, target;
+    out.assign(x, x + count);
+    target.assign(y, y + count);
+    tf.inverse_n(out.data(), int(count));
+    tf.inverse_n(target.data(), int(count));
     double sum = 0;
     for (size_t i = 0; i < count; ++i) {
-        const float out = tf.inverse(float(x[i])), target = tf.inverse(float(y[i]));
-        const double d = double(out) - double(target), w = 1.0 / ((std::fabs(double(out)) + eps) * (std::fabs(double(out)) + eps));
+        const double d = double(out[i]) - double(target[i]), a = std::fabs(double(out[i])) + eps;
+        const double w = 1.0 / (a * a);
         sum += d * d * w;
         if (grad) {
-            const float slope = tf.slope(out);
+            const float slope = tf.slope(out[i]);
             // Outside the encoding's domain the decoding is clamped: no gradient there.
             if (slope > 0 && std::fabs(double(x[i])) <= 1.0) grad[i] += T(2 * d * w / double(slope) / double(count));
         }
