@@ -46,19 +46,26 @@ target_compile_definitions(specden_tests PRIVATE
   # 0.26, 0.89; the mix-trained one +5.8, 0.30, 0.89; an L2 stage trained without our
   # image-textured scenes +5.3, 0.23);
   # MC, colour only, erases the grid (0.08, 0.51) and fails both detail bounds.
-  # The default (stage 9, trained with 8 new scenes, 3 of them image-textured like 5001):
-  # +8.53 dB, detail energy 0.84, correlation 0.93; stage 8 (+6.35, 0.33) fails both.
+  # The default (stage 10, trained with 12 new scenes, 5 of them image-textured like 5001):
+  # +8.60 dB, detail energy 0.94, correlation 0.93 (stage 9 +8.53, 0.84); stage 8 (+6.35,
+  # 0.33) fails both default bounds. Its models for fewer AOVs, trained from it: with albedo
+  # +8.61 / +8.64 dB, 0.92 / 0.89, both 0.93 (from stage 8 they had +6.4, 0.35).
   SPECDEN_MIN_DEFAULT_TEXTURE_PSNR_GAIN_DB=7.5
-  SPECDEN_MIN_DEFAULT_TEXTURE_DETAIL_ENERGY=0.6
+  SPECDEN_MIN_DEFAULT_TEXTURE_DETAIL_ENERGY=0.7
   SPECDEN_MIN_TEXTURE_PSNR_GAIN_DB=5.0
   SPECDEN_MIN_TEXTURE_DETAIL_CORR=0.8
   SPECDEN_MIN_TEXTURE_DETAIL_ENERGY=0.2
-  # The colour-only model on the grid: it gains 3.6 dB (fp32; the mix-trained one 3.3).
-  SPECDEN_MIN_COLOUR_ONLY_TEXTURE_GAIN_DB=2.3
-  # The default against the truth in the glass crop (glass64_ref_b.exr): measured 360
-  # and 0.638x (stage 9; stage 8 358 and 0.634x) with the colour anchor's luminance gain; 440 and
-  # 0.656x with colour gains alone, which the MSE bound fails; without the anchor 436
-  # and 0.930x (stage 8), which the shift bound fails; the mix-trained default 495, 1.13x.
+  # The colour-only model on the grid (fp32): +6.03 dB, detail energy 0.52, correlation
+  # 0.79 (from stage 8: +3.6 dB, 0.09, 0.64); colour + albedo is 2.6 dB better and keeps
+  # 1.7x its detail energy.
+  SPECDEN_MIN_COLOUR_ONLY_TEXTURE_GAIN_DB=4.5
+  SPECDEN_MIN_ALBEDO_TEXTURE_ADVANTAGE_DB=1.3
+  SPECDEN_MIN_ALBEDO_TEXTURE_ENERGY_FACTOR=1.3
+  # The default against the truth in the glass crop (glass64_ref_b.exr): measured 366
+  # and 0.642x (stage 10; stage 9 360 and 0.638x, stage 8 358 and 0.634x) with the colour
+  # anchor's luminance gain; 440 and 0.656x with colour gains alone, which the MSE bound
+  # fails; without the anchor 436 and 0.930x (stage 8), which the shift bound fails; the
+  # mix-trained default 495, 1.13x.
   SPECDEN_MAX_GLASS_TRUTH_MSE=400
   SPECDEN_MAX_GLASS_SHIFT_RATIO=0.8)
 doctest_discover_tests(specden_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

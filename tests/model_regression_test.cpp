@@ -89,8 +89,8 @@ TEST_CASE("models: the default output keeps the texture the albedo shows, which 
     CHECK(single.psnr - noisy.psnr >= SPECDEN_MIN_TEXTURE_PSNR_GAIN_DB);
     CHECK(single.detail_corr >= SPECDEN_MIN_TEXTURE_DETAIL_CORR);
     CHECK(single.detail_energy >= SPECDEN_MIN_TEXTURE_DETAIL_ENERGY);
-    // The default trained on more image-textured scenes keeps far more of it than the
-    // models for fewer AOVs (trained before those scenes), which the bounds above serve.
+    // Trained on image-textured scenes, the default keeps far more of it than the
+    // networks before them, which the bounds above still pass.
     CHECK(single.psnr - noisy.psnr >= SPECDEN_MIN_DEFAULT_TEXTURE_PSNR_GAIN_DB);
     CHECK(single.detail_energy >= SPECDEN_MIN_DEFAULT_TEXTURE_DETAIL_ENERGY);
     // The secondary denoiser sees colour only and erases the grid: the bounds fail it.
@@ -127,14 +127,17 @@ TEST_CASE("models: the default's models for fewer AOVs ship, and each denoises w
         CHECK(row.chroma_mse * SPECDEN_MIN_CHROMA_FACTOR <= noisy.chroma_mse);
         if (i < 2) {
             // The albedo shows the grid: these keep it, by the default's own bounds.
-            CHECK(grid_row.psnr - grid_noisy.psnr >= SPECDEN_MIN_TEXTURE_PSNR_GAIN_DB);
+            CHECK(grid_row.psnr - grid_noisy.psnr >= SPECDEN_MIN_DEFAULT_TEXTURE_PSNR_GAIN_DB);
             CHECK(grid_row.detail_corr >= SPECDEN_MIN_TEXTURE_DETAIL_CORR);
-            CHECK(grid_row.detail_energy >= SPECDEN_MIN_TEXTURE_DETAIL_ENERGY);
+            CHECK(grid_row.detail_energy >= SPECDEN_MIN_DEFAULT_TEXTURE_DETAIL_ENERGY);
         } else {
-            // Colour alone cannot tell the grid from noise: it gains less (3.3 dB
-            // measured) and the bounds fail it, the visible cost of a missing albedo.
+            // Colour alone cannot tell all of the grid from noise: it still gains, but
+            // the model that sees the albedo keeps clearly more of it, the visible cost
+            // of a missing albedo pass (and a sign that the albedo models use it).
+            const MetricRow& with_albedo = grid[size_t(5 + 1)];
             CHECK(grid_row.psnr - grid_noisy.psnr >= SPECDEN_MIN_COLOUR_ONLY_TEXTURE_GAIN_DB);
-            CHECK_FALSE(grid_row.detail_corr >= SPECDEN_MIN_TEXTURE_DETAIL_CORR);
+            CHECK(with_albedo.psnr - grid_row.psnr >= SPECDEN_MIN_ALBEDO_TEXTURE_ADVANTAGE_DB);
+            CHECK(grid_row.detail_energy * SPECDEN_MIN_ALBEDO_TEXTURE_ENERGY_FACTOR <= with_albedo.detail_energy);
         }
     }
 }
