@@ -38,14 +38,17 @@ target_compile_definitions(specden_tests PRIVATE
   SPECDEN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   SPECDEN_TEST_MODEL="${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors"
   # What the shipped models must at least achieve on the fixture: about half of
-  # what they measured when shipped (+8.9 dB merged PSNR, 5.8x lower SRd chroma MSE).
+  # what they measured when first shipped (+8.9 dB merged PSNR, 5.8x lower SRd chroma
+  # MSE; srd stage 7 and mc stage 6: +9.75 dB, 7.2x).
   SPECDEN_MIN_PSNR_GAIN_DB=8.5
   SPECDEN_MIN_CHROMA_FACTOR=5.5
   # The default network on the grid fixture (texture64_*), measured: stage 8 of the
   # all-in-one +6.04 dB, detail energy 0.31, correlation 0.91 (stage 7 before it +5.67,
   # 0.26, 0.89; the mix-trained one +5.8, 0.30, 0.89; an L2 stage trained without our
   # image-textured scenes +5.3, 0.23);
-  # MC, colour only, erases the grid (0.08, 0.51) and fails both detail bounds.
+  # MC, colour only, erased the grid (0.08, 0.51) until its stage 6 trained on the
+  # image-textured new scenes: now 31.40 dB, 0.89, 0.835, still 3.1 dB and 0.094 of
+  # correlation behind the default.
   # The default (stage 10, trained with 12 new scenes, 5 of them image-textured like 5001):
   # +8.60 dB, detail energy 0.94, correlation 0.93 (stage 9 +8.53, 0.84); stage 8 (+6.35,
   # 0.33) fails both default bounds. Its models for fewer AOVs, trained from it: with albedo
@@ -57,10 +60,12 @@ target_compile_definitions(specden_tests PRIVATE
   SPECDEN_MIN_TEXTURE_DETAIL_ENERGY=0.2
   # The colour-only model on the grid (fp32): +6.03 dB, detail energy 0.52, correlation
   # 0.79 (from stage 8: +3.6 dB, 0.09, 0.64); colour + albedo is 2.6 dB better and keeps
-  # 1.7x its detail energy.
+  # 1.7x its detail energy. What seeing the albedo must at least be worth, there and
+  # against MC: half of those margins.
   SPECDEN_MIN_COLOUR_ONLY_TEXTURE_GAIN_DB=4.5
   SPECDEN_MIN_ALBEDO_TEXTURE_ADVANTAGE_DB=1.3
   SPECDEN_MIN_ALBEDO_TEXTURE_ENERGY_FACTOR=1.3
+  SPECDEN_MIN_ALBEDO_TEXTURE_CORR_ADVANTAGE=0.05
   # The default against the truth in the glass crop (glass64_ref_b.exr): measured 366
   # and 0.642x (stage 10; stage 9 360 and 0.638x, stage 8 358 and 0.634x) with the colour
   # anchor's luminance gain; 440 and 0.656x with colour gains alone, which the MSE bound

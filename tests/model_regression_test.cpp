@@ -68,7 +68,7 @@ TEST_CASE("models: against the truth inside the glass sphere, the default does n
     CHECK(shift_ratio <= SPECDEN_MAX_GLASS_SHIFT_RATIO);
 }
 
-TEST_CASE("models: the default output keeps the texture the albedo shows, which colour alone loses")
+TEST_CASE("models: the default output keeps the texture the albedo shows, better than colour alone")
 {
     // A grid wall from our own textured validation scene 5001 (never trained on),
     // 16 spp. The high-pass of display luminance (sigma 2 px) against the reference's:
@@ -93,9 +93,10 @@ TEST_CASE("models: the default output keeps the texture the albedo shows, which 
     // networks before them, which the bounds above still pass.
     CHECK(single.psnr - noisy.psnr >= SPECDEN_MIN_DEFAULT_TEXTURE_PSNR_GAIN_DB);
     CHECK(single.detail_energy >= SPECDEN_MIN_DEFAULT_TEXTURE_DETAIL_ENERGY);
-    // The secondary denoiser sees colour only and erases the grid: the bounds fail it.
-    CHECK_FALSE(mc.detail_corr >= SPECDEN_MIN_TEXTURE_DETAIL_CORR);
-    CHECK_FALSE(mc.detail_energy >= SPECDEN_MIN_TEXTURE_DETAIL_ENERGY);
+    // The secondary denoiser sees colour only. Trained on image-textured scenes it keeps
+    // much of the grid too, but clearly less of it than the default that sees the albedo.
+    CHECK(single.psnr - mc.psnr >= SPECDEN_MIN_ALBEDO_TEXTURE_ADVANTAGE_DB);
+    CHECK(mc.detail_corr + SPECDEN_MIN_ALBEDO_TEXTURE_CORR_ADVANTAGE <= single.detail_corr);
 }
 
 TEST_CASE("models: the default's models for fewer AOVs ship, and each denoises what it is given")
