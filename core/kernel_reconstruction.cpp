@@ -45,16 +45,12 @@ void downsampled_backward(const std::vector<float>& d_result, int planes, const 
     for (size_t j = 0; j < cur.size(); ++j) d_src[j] += cur[j];
 }
 
-}  // namespace
-
-void reconstruct(const ReconstructionDesc& d, const float* head, const float* color, float* out,
-                 ReconstructionState* state)
+/// One multi-scale reconstruction: `head` holds its part_channels(k, S) planes of
+/// `full`'s size, `color` is linear; st.combined[0] is the result.
+void reconstruct_stack(int k, int S, const float* head, const float* color, const PlaneShape& full,
+                       ScaleStackState& st)
 {
-    SPECDEN_CHECK(d.scales >= 1 && d.kernel_size >= 1 && d.height > 0 && d.width > 0);
-    ReconstructionState local;
-    ReconstructionState& st = state ? *state : local;
-    const int k = d.kernel_size, taps = k * k, S = d.scales;
-    const PlaneShape full{d.channels, d.height, d.width};
+    const int taps = k * k;
     const size_t plane = full.plane();
     st.shapes.assign(size_t(S), full);
     st.color.assign(size_t(S), {});
@@ -62,19 +58,12 @@ void reconstruct(const ReconstructionDesc& d, const float* head, const float* co
     st.filtered.assign(size_t(S), {});
     st.combined.assign(size_t(S), {});
     st.alpha.assign(size_t(S), {});
-    const TransferFunction tf(d.transfer);
-    std::vector<float> linear;
-    if (d.transfer != TransferKind::Linear) {
-        linear.assign(color, color + full.size());
-        tf.inverse_n(linear.data(), int(linear.size()));
-        color = linear.data();
-    }
     for (int s = 0; s < S; ++s) {
         // The full-resolution logits are the head's own planes: no copy of them.
         const float* scale_head = head + size_t(s) * taps * plane;
         std::vector<float> coarse_logits;
         if (s > 0) coarse_logits = downsampled(scale_head, taps, full, s, nullptr);
-        st.color[size_t(s)] = downsampled(color, d.channels, full, s, &st.shapes[size_t(s)]);
+        st.color[size_t(s)] = downsampled(color, full.channels, full, s, &st.shapes[size_t(s)]);
         const PlaneShape& sh = st.shapes[size_t(s)];
         st.weights[size_t(s)].resize(size_t(taps) * sh.plane());
         st.filtered[size_t(s)].resize(sh.size());
@@ -92,24 +81,16 @@ void reconstruct(const ReconstructionDesc& d, const float* head, const float* co
         combine_scales(st.filtered[size_t(s)].data(), st.combined[size_t(s) + 1].data(), st.alpha[size_t(s)].data(),
                        st.shapes[size_t(s)], st.combined[size_t(s)].data());
     }
-    std::copy(st.combined[0].begin(), st.combined[0].end(), out);
-    tf.forward_n(out, int(full.size()));
 }
 
-void reconstruct_backward(const ReconstructionDesc& d, const ReconstructionState& st, const float* d_out,
-                          float* d_head)
+/// Writes the gradient of a reconstruction's head planes from that of its linear result.
+void reconstruct_stack_backward(int k, int S, const ScaleStackState& st, const PlaneShape& full,
+                                std::vector<float> d_combined, float* d_head)
 {
-    const int k = d.kernel_size, taps = k * k, S = d.scales;
-    const PlaneShape full{d.channels, d.height, d.width};
+    const int taps = k * k;
     const size_t plane = full.plane();
-    std::fill(d_head, d_head + size_t(d.head_channels()) * plane, 0.f);
-    // From the transfer space back to linear radiance, then d_combined[s] flows into
-    // d_filtered[s], d_combined[s + 1] and d_alpha[s].
-    std::vector<float> d_combined(d_out, d_out + full.size());
-    if (d.transfer != TransferKind::Linear) {
-        const TransferFunction tf(d.transfer);
-        for (size_t i = 0; i < d_combined.size(); ++i) d_combined[i] *= tf.slope(st.combined[0][i]);
-    }
+    std::fill(d_head, d_head + size_t(ReconstructionDesc::part_channels(k, S)) * plane, 0.f);
+    // d_combined[s] flows into d_filtered[s], d_combined[s + 1] and d_alpha[s].
     for (int s = 0; s < S; ++s) {
         const PlaneShape& sh = st.shapes[size_t(s)];
         std::vector<float> d_filtered;
@@ -136,6 +117,104 @@ void reconstruct_backward(const ReconstructionDesc& d, const ReconstructionState
         downsampled_backward(d_logits, taps, full, s, d_head + size_t(s) * taps * plane);
         d_combined.swap(d_coarse);
     }
+}
+
+float luma(const float* image, size_t plane, size_t p)
+{
+    return luma_weights[0] * image[p] + luma_weights[1] * image[plane + p] + luma_weights[2] * image[2 * plane + p];
+}
+
+/// The Yxy merge's gain of pixel p: Y_sharp / Y_wide, negative luminance read as 0,
+/// bounded by max_luma_gain (where it is bound, it does not move with either Y).
+struct LumaGain {
+    float gain, d_sharp, d_wide;  ///< the gain and its derivatives by Y_sharp and Y_wide
+};
+
+LumaGain luma_gain(float y_sharp, float y_wide)
+{
+    // The floor keeps black pixels (both Y near 0) at gain ~1 rather than 0 / 0.
+    constexpr float dark = 1e-4f;
+    const float num = std::max(y_sharp, 0.f) + dark, den = std::max(y_wide, 0.f) + dark;
+    const float g = num / den;
+    if (g >= max_luma_gain) return {max_luma_gain, 0.f, 0.f};
+    return {g, y_sharp > 0 ? 1.f / den : 0.f, y_wide > 0 ? -g / den : 0.f};
+}
+
+}  // namespace
+
+int ReconstructionDesc::support_px() const
+{
+    const int sharp = support_radius_px(kernel_size, scales);
+    return two_reconstructions() ? std::max(sharp, support_radius_px(chroma_kernel_size, chroma_scales)) : sharp;
+}
+
+void reconstruct(const ReconstructionDesc& d, const float* head, const float* color, float* out,
+                 ReconstructionState* state)
+{
+    SPECDEN_CHECK(d.scales >= 1 && d.kernel_size >= 1 && d.height > 0 && d.width > 0);
+    SPECDEN_CHECK(!d.two_reconstructions() || (d.chroma_kernel_size >= 1 && d.channels == 3));
+    ReconstructionState local;
+    ReconstructionState& st = state ? *state : local;
+    const PlaneShape full{d.channels, d.height, d.width};
+    const size_t plane = full.plane();
+    const TransferFunction tf(d.transfer);
+    std::vector<float> linear;
+    if (d.transfer != TransferKind::Linear) {
+        linear.assign(color, color + full.size());
+        tf.inverse_n(linear.data(), int(linear.size()));
+        color = linear.data();
+    }
+    reconstruct_stack(d.kernel_size, d.scales, head, color, full, st.luma);
+    if (!d.two_reconstructions()) {
+        st.chroma = {};
+        st.result = st.luma.combined[0];
+    } else {
+        const float* chroma_head = head + size_t(ReconstructionDesc::part_channels(d.kernel_size, d.scales)) * plane;
+        reconstruct_stack(d.chroma_kernel_size, d.chroma_scales, chroma_head, color, full, st.chroma);
+        const std::vector<float>& sharp = st.luma.combined[0];
+        const std::vector<float>& wide = st.chroma.combined[0];
+        st.result.resize(full.size());
+        for (size_t p = 0; p < plane; ++p) {
+            const float g = luma_gain(luma(sharp.data(), plane, p), luma(wide.data(), plane, p)).gain;
+            for (int c = 0; c < 3; ++c) st.result[size_t(c) * plane + p] = wide[size_t(c) * plane + p] * g;
+        }
+    }
+    std::copy(st.result.begin(), st.result.end(), out);
+    tf.forward_n(out, int(full.size()));
+}
+
+void reconstruct_backward(const ReconstructionDesc& d, const ReconstructionState& st, const float* d_out,
+                          float* d_head)
+{
+    const PlaneShape full{d.channels, d.height, d.width};
+    const size_t plane = full.plane();
+    // From the transfer space back to linear radiance.
+    std::vector<float> d_result(d_out, d_out + full.size());
+    if (d.transfer != TransferKind::Linear) {
+        const TransferFunction tf(d.transfer);
+        for (size_t i = 0; i < d_result.size(); ++i) d_result[i] *= tf.slope(st.result[i]);
+    }
+    if (!d.two_reconstructions()) {
+        reconstruct_stack_backward(d.kernel_size, d.scales, st.luma, full, std::move(d_result), d_head);
+        return;
+    }
+    // result = wide * g(Y(sharp), Y(wide)).
+    const std::vector<float>& sharp = st.luma.combined[0];
+    const std::vector<float>& wide = st.chroma.combined[0];
+    std::vector<float> d_sharp(full.size()), d_wide(full.size());
+    for (size_t p = 0; p < plane; ++p) {
+        const LumaGain g = luma_gain(luma(sharp.data(), plane, p), luma(wide.data(), plane, p));
+        float d_gain = 0;
+        for (int c = 0; c < 3; ++c) d_gain += d_result[size_t(c) * plane + p] * wide[size_t(c) * plane + p];
+        for (int c = 0; c < 3; ++c) {
+            const size_t i = size_t(c) * plane + p;
+            d_sharp[i] = d_gain * g.d_sharp * luma_weights[c];
+            d_wide[i] = d_result[i] * g.gain + d_gain * g.d_wide * luma_weights[c];
+        }
+    }
+    reconstruct_stack_backward(d.kernel_size, d.scales, st.luma, full, std::move(d_sharp), d_head);
+    reconstruct_stack_backward(d.chroma_kernel_size, d.chroma_scales, st.chroma, full, std::move(d_wide),
+                               d_head + size_t(ReconstructionDesc::part_channels(d.kernel_size, d.scales)) * plane);
 }
 
 }  // namespace specden::core::kernel

@@ -39,15 +39,40 @@ struct ReconstructionDesc {
     /// linear radiance); Linear for colour that is radiance already.
     TransferKind transfer = TransferKind::Linear;
 
-    int head_channels() const { return scales * kernel_size * kernel_size + scales - 1; }
+    /// The wide (chromaticity) reconstruction: 0 scales for none, the result is then
+    /// the one above; else its kernel size and scales, and the one above gives luminance.
+    int chroma_kernel_size = 0;
+    int chroma_scales = 0;
+
+    bool two_reconstructions() const { return chroma_scales > 0; }
+    static int part_channels(int k, int s) { return s * k * k + s - 1; }
+    int head_channels() const
+    {
+        return part_channels(kernel_size, scales) +
+               (two_reconstructions() ? part_channels(chroma_kernel_size, chroma_scales) : 0);
+    }
+    /// The tiling overlap the reconstruction needs: the wider of the two supports.
+    int support_px() const;
 };
 
-/// What forward() keeps for backward(): per scale its (linear) colour, softmax
-/// weights, filtered and combined images, and blend weights (the logits are not
-/// needed); combined[0] is the linear result.
-struct ReconstructionState {
+/// Bound of Y_sharp / Y_wide in the two-reconstruction merge.
+constexpr float max_luma_gain = 8.f;
+/// Rec. 709 luminance weights of linear RGB: the training renders' primaries.
+constexpr float luma_weights[3] = {0.2126f, 0.7152f, 0.0722f};
+
+/// What forward() keeps of one reconstruction for backward(): per scale its (linear)
+/// colour, softmax weights, filtered and combined images, and blend weights (the
+/// logits are not needed); combined[0] is its linear result.
+struct ScaleStackState {
     std::vector<PlaneShape> shapes;  ///< colour shape per scale
     std::vector<std::vector<float>> color, weights, filtered, combined, alpha;
+};
+
+/// What forward() keeps for backward(): each reconstruction's state and the linear
+/// result (the merge's, with two).
+struct ReconstructionState {
+    ScaleStackState luma, chroma;
+    std::vector<float> result;
 };
 
 /// `head`: head_channels() planes of height x width; `color`: `channels` planes;

@@ -12,8 +12,9 @@ struct KernelReconstructionDesc {
     std::string name = "kernel_reconstruction";
     TensorDesc head;   ///< the head's output: kernel logits and blend weights
     TensorDesc input;  ///< the network's input; its first 3 channels are the colour
-    int kernel_size = 5, scales = 1;
-    TransferKind transfer = TransferKind::PU;  ///< of the input's colour and of the result
+    /// Kernels, scales and the transfer of the input's colour and of the result; its
+    /// size is the head's.
+    kernel::ReconstructionDesc reconstruction;
 };
 
 /// Sources: {head, input}. Destination: the reconstructed colour, 3 channels padded

@@ -116,21 +116,19 @@ TensorId Network::add_upsample(const std::string& name, TensorId src)
     return add_op(std::make_unique<Upsample>(UpsampleDesc{name, s.desc}, m_engine), {src}, info);
 }
 
-TensorId Network::add_kernel_reconstruction(TensorId head, TensorId input, int kernel_size, int scales,
-                                            TransferKind transfer)
+TensorId Network::add_kernel_reconstruction(TensorId head, TensorId input,
+                                            const kernel::ReconstructionDesc& reconstruction)
 {
     const TensorInfo& h = m_tensors.at(head);
     SPECDEN_CHECK(h.scale == 1);
     KernelReconstructionDesc d;
     d.head = h.desc;
     d.input = m_tensors.at(input).desc;
-    d.kernel_size = kernel_size;
-    d.scales = scales;
-    d.transfer = transfer;
+    d.reconstruction = reconstruction;
     TensorInfo info;
     info.segments = {3};
     // A pixel reads the head and the colour up to the coarsest kernel's support away.
-    const int support = kernel::support_radius_px(kernel_size, scales);
+    const int support = reconstruction.support_px();
     info.reach_left_px = h.reach_left_px + support;
     info.reach_right_px = h.reach_right_px + support;
     return add_op(std::make_unique<KernelReconstruction>(d), {head, input}, info);

@@ -5,6 +5,7 @@
 #include "arena_planner.h"
 #include "conv.h"
 #include "input_process.h"
+#include "kernel_reconstruction.h"
 #include "output_process.h"
 #include "weights.h"
 
@@ -35,10 +36,11 @@ public:
     /// the result is a view spanning both.
     TensorId add_concat(TensorId a, TensorId b);
     /// The colour reconstructed by a kernel-predicting head (`head`'s kernel logits
-    /// and blend weights applied to the radiance of `input`'s colour, which `transfer`
-    /// encodes: the network's input).
-    TensorId add_kernel_reconstruction(TensorId head, TensorId input, int kernel_size, int scales,
-                                       TransferKind transfer);
+    /// and blend weights applied to the radiance of `input`'s colour: the network's
+    /// input). `reconstruction` gives the kernels and the colour's transfer; its size
+    /// is taken from the head.
+    TensorId add_kernel_reconstruction(TensorId head, TensorId input,
+                                       const kernel::ReconstructionDesc& reconstruction);
     void add_output(TensorId src, TransferKind transfer);
 
     const TensorDesc& desc(TensorId id) const { return m_tensors.at(id).desc; }

@@ -5,6 +5,8 @@
 #include "json_fields.h"
 #include "kernel_reconstruction.h"
 
+#include <algorithm>
+
 namespace specden::core {
 
 UNetDesc UNetDesc::srd()
@@ -52,13 +54,34 @@ UNetDesc UNetDesc::balanced_kernel()
     return d;
 }
 
+UNetDesc UNetDesc::balanced_kernel_yxy()
+{
+    UNetDesc d = balanced();
+    d.name = "balanced-kernel-yxy";
+    d.kernel_size = 5;
+    d.kernel_scales = 2;
+    d.kernel_chroma_size = 3;
+    d.kernel_chroma_scales = 5;
+    d.out_channels = d.kernel_head_channels();
+    return d;
+}
+
+const std::vector<std::string>& UNetDesc::names()
+{
+    static const std::vector<std::string> all{"srd", "balanced", "fast", "balanced-kernel", "balanced-kernel-yxy"};
+    return all;
+}
+
 UNetDesc UNetDesc::by_name(const std::string& name)
 {
     if (name == "srd") return srd();
     if (name == "balanced") return balanced();
     if (name == "fast") return fast();
     if (name == "balanced-kernel") return balanced_kernel();
-    SPECDEN_ERROR("unknown network \"", name, "\" (expected srd, balanced, fast or balanced-kernel)");
+    if (name == "balanced-kernel-yxy") return balanced_kernel_yxy();
+    std::string expected;
+    for (const std::string& n : names()) expected += (expected.empty() ? "" : ", ") + n;
+    SPECDEN_ERROR("unknown network \"", name, "\" (expected one of ", expected, ")");
 }
 
 void UNetDesc::validate() const
@@ -82,6 +105,13 @@ void UNetDesc::validate() const
         if (kernel_scales < 1 || (1 << (kernel_scales - 1)) > alignment_px())
             SPECDEN_ERROR("network \"", name, "\": ", kernel_scales, " kernel scales, expected 1 to ",
                           levels());
+        if (kernel_chroma_scales < 0 || (1 << std::max(kernel_chroma_scales - 1, 0)) > alignment_px())
+            SPECDEN_ERROR("network \"", name, "\": ", kernel_chroma_scales, " chroma kernel scales, expected 0 to ",
+                          levels());
+        const bool odd = kernel_chroma_size % 2 == 1;
+        if (kernel_chroma_scales > 0 && (kernel_chroma_size < 1 || !odd || kernel_chroma_size > 15))
+            SPECDEN_ERROR("network \"", name, "\": chroma kernel size ", kernel_chroma_size,
+                          ", expected an odd size up to 15");
         if (out_channels != kernel_head_channels())
             SPECDEN_ERROR("network \"", name, "\": a kernel-predicting head of ", kernel_scales, " scales of ",
                           kernel_size, "x", kernel_size, " needs ", kernel_head_channels(),
@@ -107,6 +137,10 @@ std::string UNetDesc::to_json() const
         j["kernel_size"] = kernel_size;
         j["kernel_scales"] = kernel_scales;
         j["kernel_reconstruction"] = kernel::reconstruction_version;
+        if (kernel_chroma_scales > 0) {
+            j["kernel_chroma_size"] = kernel_chroma_size;
+            j["kernel_chroma_scales"] = kernel_chroma_scales;
+        }
     }
     return dump_json(j);
 }
@@ -150,6 +184,15 @@ UNetDesc UNetDesc::from_json(const std::string& text, const std::string& what)
         if (size > 15 || n > 7) SPECDEN_ERROR(what, ": kernel size ", size, " at ", n, " scales");
         d.kernel_size = int(size);
         d.kernel_scales = int(n);
+        if (const Json* ck = json_find(j, "kernel_chroma_size")) {
+            const Json* cs = json_find(j, "kernel_chroma_scales");
+            if (!cs) SPECDEN_ERROR(what, ": kernel_chroma_size without kernel_chroma_scales");
+            const uint64_t csize = json_index(*ck, what + " kernel_chroma_size");
+            const uint64_t cn = json_index(*cs, what + " kernel_chroma_scales");
+            if (csize > 15 || cn > 7) SPECDEN_ERROR(what, ": chroma kernel size ", csize, " at ", cn, " scales");
+            d.kernel_chroma_size = int(csize);
+            d.kernel_chroma_scales = int(cn);
+        }
         // A head means what its reconstruction did in training: one trained for
         // another would run without error and come out wrong.
         const Json* version = json_find(j, "kernel_reconstruction");

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "conv.h"
+#include "kernel_reconstruction.h"
 
 #include <string>
 #include <vector>
@@ -30,9 +31,18 @@ struct UNetDesc {
     /// kernel_scales - 1 blend weights (out_channels must be that count).
     int kernel_size = 0;
     int kernel_scales = 1;
+    /// A second, wide reconstruction for chromaticity (0 scales: none), merged with
+    /// the one above, which then gives luminance; its planes follow the first's.
+    int kernel_chroma_size = 0;
+    int kernel_chroma_scales = 0;
     bool kernel_predicting() const { return kernel_size > 0; }
+    /// What the head means, for an image of height x width in `transfer`'s encoding.
+    kernel::ReconstructionDesc reconstruction(int height, int width, TransferKind transfer) const
+    {
+        return {kernel_size, kernel_scales, height, width, 3, transfer, kernel_chroma_size, kernel_chroma_scales};
+    }
     /// The output channels a kernel-predicting head needs.
-    int kernel_head_channels() const { return kernel_scales * kernel_size * kernel_size + kernel_scales - 1; }
+    int kernel_head_channels() const { return reconstruction(1, 1, TransferKind::Linear).head_channels(); }
 
     /// Chaitanya et al. 2017's direct-prediction autoencoder without recurrence:
     /// channels grow by 4/3 per level, leaky ReLU 0.1, decoder mirrors the encoder.
@@ -43,7 +53,13 @@ struct UNetDesc {
     static UNetDesc fast();
     /// balanced()'s backbone predicting 5 x 5 kernels at three scales (full, 1/2, 1/4).
     static UNetDesc balanced_kernel();
-    /// "srd", "balanced", "fast" or "balanced-kernel"; throws specden::Error for other names.
+    /// balanced()'s backbone predicting two reconstructions merged in Yxy: luminance
+    /// from 5 x 5 kernels at full and 1/2 resolution, chromaticity from 3 x 3 kernels
+    /// at five scales (full to 1/16: 63 px of support).
+    static UNetDesc balanced_kernel_yxy();
+    /// The built-in networks' names, as by_name() takes them.
+    static const std::vector<std::string>& names();
+    /// One of names(); throws specden::Error for other names.
     static UNetDesc by_name(const std::string& name);
 
     int levels() const { return int(enc_channels.size()); }

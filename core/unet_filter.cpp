@@ -83,7 +83,7 @@ TensorId UNetFilter::add_head(Network& net, TensorId input) const
     const UNetDesc& d = m_model.net();
     const TensorId out = build_unet(net, d, input);
     return d.kernel_predicting()
-               ? net.add_kernel_reconstruction(out, input, d.kernel_size, d.kernel_scales, m_model.transfer())
+               ? net.add_kernel_reconstruction(out, input, d.reconstruction(0, 0, m_model.transfer()))
                : out;
 }
 

@@ -124,15 +124,18 @@ StepResult Trainer::step()
     if (net.kernel_predicting()) {
         // The head's kernels filter the colour's radiance; the loss sees the result
         // in network space.
-        const kernel::ReconstructionDesc rd{net.kernel_size, net.kernel_scales, s, s, 3, tf.kind()};
+        const kernel::ReconstructionDesc rd = net.reconstruction(s, s, tf.kind());
         const size_t head = size_t(rd.head_channels()) * plane;
         const std::vector<float> color = m_net->input_values(3);
         std::vector<float> image(size_t(batch) * 3 * plane), grad(image.size()), d_head(out.size());
         std::vector<kernel::ReconstructionState> states(static_cast<size_t>(batch));
+        // The reconstruction is scalar code, image by image: one thread each.
+#pragma omp parallel for schedule(dynamic, 1)
         for (int n = 0; n < batch; ++n)
             kernel::reconstruct(rd, out.data() + size_t(n) * head, color.data() + size_t(n) * 3 * plane,
                                 image.data() + size_t(n) * 3 * plane, &states[size_t(n)]);
         r.loss = loss_and_gradient(m_options.loss, image.data(), target.data(), batch, s, s, grad.data());
+#pragma omp parallel for schedule(dynamic, 1)
         for (int n = 0; n < batch; ++n)
             kernel::reconstruct_backward(rd, states[size_t(n)], grad.data() + size_t(n) * 3 * plane,
                                          d_head.data() + size_t(n) * head);

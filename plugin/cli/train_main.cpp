@@ -103,7 +103,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
         .action([&](OIIO::cspan<const char*> a) { realisations.emplace_back(a[1]); });
     ap.arg("--val-scenes LIST").dest("val_scenes").help("Scene ids held out for validation, e.g. 1012-1015").defaultval("");
     ap.arg("--grey-scenes LIST").dest("grey_scenes").help("Scene ids whose target is made achromatic (R = G = B = Y of the reference): the dataset's grey scenes; \"\" for none").defaultval("2000-2999");
-    ap.arg("--net NAME").help("srd, balanced, fast, balanced-kernel (kernel-predicting), or a JSON file with a network description").defaultval("srd");
+    ap.arg("--net NAME").help("srd, balanced, fast, balanced-kernel (kernel-predicting), balanced-kernel-yxy (two kernel reconstructions: luminance and chromaticity), or a JSON file with a network description").defaultval("srd");
     ap.arg("--features LIST").help("Input features: color,albedo,normal,depth (default; with --init, the model's own), variance; with --init, new ones start at weight 0").defaultval("");
     ap.arg("--transfer NAME").help("pu, log or linear").defaultval("pu");
     ap.arg("--loss NAME").help("mix (0.84 MS-SSIM + 0.16 L1), l1, l2, luma-chroma, mix-luma-chroma (mix on Y, U, V) or rel-l2 (Noise2Noise's relative squared error on radiance, unbiased under a noisy reference)").defaultval("mix");
@@ -144,11 +144,12 @@ int run(int argc, const char** argv, core::train::Collective* processes)
 
     core::UNetDesc net;
     const std::string net_name = ap["net"].get();
-    if (net_name == "srd" || net_name == "balanced" || net_name == "fast" || net_name == "balanced-kernel") {
+    const std::vector<std::string>& builtin = core::UNetDesc::names();
+    if (std::find(builtin.begin(), builtin.end(), net_name) != builtin.end()) {
         net = core::UNetDesc::by_name(net_name);
     } else {
         std::ifstream in(net_name);
-        if (!in) SPECDEN_ERROR(net_name, ": not srd, balanced or a readable network description");
+        if (!in) SPECDEN_ERROR(net_name, ": not a built-in network's name or a readable network description");
         std::stringstream ss;
         ss << in.rdbuf();
         net = core::UNetDesc::from_json(ss.str(), net_name);
