@@ -6,6 +6,8 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+
 using namespace specden;
 
 TEST_CASE("models: the shipped models beat the noisy input by the stated margins")
@@ -97,6 +99,38 @@ TEST_CASE("models: the default output keeps the texture the albedo shows, better
     // much of the grid too, but clearly less of it than the default that sees the albedo.
     CHECK(single.psnr - mc.psnr >= SPECDEN_MIN_ALBEDO_TEXTURE_ADVANTAGE_DB);
     CHECK(mc.detail_corr + SPECDEN_MIN_ALBEDO_TEXTURE_CORR_ADVANTAGE <= single.detail_corr);
+}
+
+TEST_CASE("models: the fast preview denoises the textured grid and the glass crop by its stated margins")
+{
+    // The preview runs alone and without the colour anchor (speed), so its own margins:
+    // the texture it keeps, the chroma noise it removes, and a bound on the colour it
+    // paints, which is above the input's.
+    Options opt;
+    opt.precision = "fp32";
+    auto pipeline = load_pipeline(opt, {true, true, false, true});  // eval runs SRd and MC too
+    REQUIRE(pipeline->fast());
+    REQUIRE(pipeline->fast()->model().trained());
+    const std::string dir = SPECDEN_TEST_DATA;
+    for (const std::string crop : {"texture64", "glass64"}) {
+        CAPTURE(crop);
+        const std::vector<MetricRow> rows = evaluate(*pipeline, OIIO::ImageBuf(dir + "/" + crop + "_spp0016.exr"),
+                                                     OIIO::ImageBuf(dir + "/" + crop + "_ref.exr"));
+        const MetricRow& noisy = rows.front();
+        REQUIRE(noisy.name == "noisy input");
+        const auto found =
+            std::find_if(rows.begin(), rows.end(), [](const MetricRow& r) { return r.name == "fast preview"; });
+        REQUIRE(found != rows.end());
+        const MetricRow& fast = *found;
+        MESSAGE(crop << ": PSNR noisy " << noisy.psnr << ", fast " << fast.psnr << "; chroma MSE " << noisy.chroma_mse
+                     << " -> " << fast.chroma_mse << "; colour shift " << noisy.colour_shift << " -> "
+                     << fast.colour_shift);
+        const bool grid = crop == "texture64";
+        const double min_gain = grid ? SPECDEN_MIN_FAST_TEXTURE_PSNR_GAIN_DB : SPECDEN_MIN_FAST_GLASS_PSNR_GAIN_DB;
+        CHECK(fast.psnr - noisy.psnr >= min_gain);
+        CHECK(fast.chroma_mse * SPECDEN_MIN_FAST_CHROMA_FACTOR <= noisy.chroma_mse);
+        CHECK(fast.colour_shift <= SPECDEN_MAX_FAST_SHIFT_RATIO * noisy.colour_shift);
+    }
 }
 
 TEST_CASE("models: the default's models for fewer AOVs ship, and each denoises what it is given")
