@@ -73,57 +73,50 @@ core::FilterOptions fp32()
     return o;
 }
 
+/// The head gradient of an 11 x 9 reconstruction `d` against central differences of
+/// a random linear loss, on every `stride`-th head value.
+void check_head_gradient(const core::kernel::ReconstructionDesc& d, uint32_t seed, int stride)
+{
+    const size_t plane = size_t(d.height) * d.width;
+    std::vector<float> head = test::random_values(size_t(d.head_channels()) * plane, seed, -1.5f, 1.5f);
+    const std::vector<float> color = test::random_values(3 * plane, seed + 1, 0.f, 0.6f);
+    const std::vector<float> g = test::random_values(3 * plane, seed + 2);
+    std::vector<float> out(3 * plane);
+    auto loss = [&] {
+        core::kernel::reconstruct(d, head.data(), color.data(), out.data());
+        double s = 0;
+        for (size_t i = 0; i < out.size(); ++i) s += double(out[i]) * g[i];
+        return s;
+    };
+    core::kernel::ReconstructionState state;
+    core::kernel::reconstruct(d, head.data(), color.data(), out.data(), &state);
+    std::vector<float> d_head(head.size());
+    core::kernel::reconstruct_backward(d, state, g.data(), d_head.data());
+    test::check_gradient(head, d_head, loss, stride);
+}
+
 }  // namespace
 
 TEST_CASE("kernel network: the multi-scale reconstruction's head gradient matches finite differences")
 {
     // Radiance given as it is, and PU-encoded as the network sees it (the kernels
-    // then average decoded radiance and the result is encoded again).
+    // then average decoded radiance and the result is encoded again). Every 7th value:
+    // logits of every scale and the blend weights (the last planes).
     for (core::TransferKind transfer : {core::TransferKind::Linear, core::TransferKind::PU}) {
         CAPTURE(core::name_of(transfer));
-        const core::kernel::ReconstructionDesc d{3, 3, 11, 9, 3, transfer};
-        std::vector<float> head = test::random_values(size_t(d.head_channels()) * 99, 70, -1.5f, 1.5f);
-        const std::vector<float> color = test::random_values(3 * 99, 71, 0.f, 0.6f);
-        const std::vector<float> g = test::random_values(3 * 99, 72);
-        std::vector<float> out(3 * 99);
-        auto loss = [&] {
-            core::kernel::reconstruct(d, head.data(), color.data(), out.data());
-            double s = 0;
-            for (size_t i = 0; i < out.size(); ++i) s += double(out[i]) * g[i];
-            return s;
-        };
-        core::kernel::ReconstructionState state;
-        core::kernel::reconstruct(d, head.data(), color.data(), out.data(), &state);
-        std::vector<float> d_head(head.size());
-        core::kernel::reconstruct_backward(d, state, g.data(), d_head.data());
-        // Every 7th: logits of every scale and the blend weights (the last planes).
-        test::check_gradient(head, d_head, loss, 7);
+        check_head_gradient({3, 3, 11, 9, 3, transfer}, 70, 7);
     }
 }
 
 TEST_CASE("kernel network: the two reconstructions' head gradient matches finite differences")
 {
+    // A sharp 3x3 at two scales for luminance, a wide 3x3 at three for chromaticity;
+    // every 5th value: both reconstructions' logits and blend weights.
     for (core::TransferKind transfer : {core::TransferKind::Linear, core::TransferKind::PU}) {
         CAPTURE(core::name_of(transfer));
-        // A sharp 3x3 at two scales for luminance, a wide 3x3 at three for chromaticity.
         const core::kernel::ReconstructionDesc d{3, 2, 11, 9, 3, transfer, 3, 3};
         REQUIRE(d.head_channels() == (2 * 9 + 1) + (3 * 9 + 2));
-        std::vector<float> head = test::random_values(size_t(d.head_channels()) * 99, 73, -1.5f, 1.5f);
-        const std::vector<float> color = test::random_values(3 * 99, 74, 0.f, 0.6f);
-        const std::vector<float> g = test::random_values(3 * 99, 75);
-        std::vector<float> out(3 * 99);
-        auto loss = [&] {
-            core::kernel::reconstruct(d, head.data(), color.data(), out.data());
-            double s = 0;
-            for (size_t i = 0; i < out.size(); ++i) s += double(out[i]) * g[i];
-            return s;
-        };
-        core::kernel::ReconstructionState state;
-        core::kernel::reconstruct(d, head.data(), color.data(), out.data(), &state);
-        std::vector<float> d_head(head.size());
-        core::kernel::reconstruct_backward(d, state, g.data(), d_head.data());
-        // Every 5th: both reconstructions' logits and blend weights.
-        test::check_gradient(head, d_head, loss, 5);
+        check_head_gradient(d, 73, 5);
     }
 }
 
