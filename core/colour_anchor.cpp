@@ -2,6 +2,7 @@
 #include "colour_anchor.h"
 
 #include "error.h"
+#include "luminance.h"
 #include "metrics.h"  // display_from_linear
 
 #include <algorithm>
@@ -47,7 +48,7 @@ struct PaddedPlanes {
     }
 };
 
-float luminance(const float* c) { return 0.2126f * c[0] + 0.7152f * c[1] + 0.0722f * c[2]; }
+float luminance(const float* c) { return rec709_luminance(c); }
 
 /// The weight of tap q for pixel p: spatial weight times how alike the two look.
 inline float tap_weight(float spatial, float q0, float q1, float q2, float p0, float p1, float p2, float inv_range)

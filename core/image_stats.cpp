@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "image_stats.h"
 
+#include "luminance.h"
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -38,7 +40,7 @@ float auto_exposure(const ImageView& color)
             for (int y = by * block; y < std::min((by + 1) * block, color.height); ++y)
                 for (int x = bx * block; x < std::min((bx + 1) * block, color.width); ++x) {
                     const float* p = color.at(x, y);
-                    float l = 0.2126f * p[0] + 0.7152f * p[1] + 0.0722f * p[2];
+                    float l = rec709_luminance(p);
                     if (std::isfinite(l)) {
                         sum += std::max(l, 0.f);
                         ++n;

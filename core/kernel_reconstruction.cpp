@@ -2,6 +2,7 @@
 #include "kernel_reconstruction.h"
 
 #include "error.h"
+#include "luminance.h"
 
 #include <algorithm>
 #include <cmath>
@@ -119,11 +120,6 @@ void reconstruct_stack_backward(int k, int S, const ScaleStackState& st, const P
     }
 }
 
-float luma(const float* image, size_t plane, size_t p)
-{
-    return luma_weights[0] * image[p] + luma_weights[1] * image[plane + p] + luma_weights[2] * image[2 * plane + p];
-}
-
 /// The Yxy merge's gain of pixel p: Y_sharp / Y_wide, negative luminance read as 0,
 /// bounded by max_luma_gain (where it is bound, it does not move with either Y).
 struct LumaGain {
@@ -175,7 +171,7 @@ void reconstruct(const ReconstructionDesc& d, const float* head, const float* co
         const std::vector<float>& wide = st.chroma.combined[0];
         st.result.resize(full.size());
         for (size_t p = 0; p < plane; ++p) {
-            const float g = luma_gain(luma(sharp.data(), plane, p), luma(wide.data(), plane, p)).gain;
+            const float g = luma_gain(rec709_luminance(&sharp[p], plane), rec709_luminance(&wide[p], plane)).gain;
             for (int c = 0; c < 3; ++c) st.result[size_t(c) * plane + p] = wide[size_t(c) * plane + p] * g;
         }
     }
@@ -203,13 +199,13 @@ void reconstruct_backward(const ReconstructionDesc& d, const ReconstructionState
     const std::vector<float>& wide = st.chroma.combined[0];
     std::vector<float> d_sharp(full.size()), d_wide(full.size());
     for (size_t p = 0; p < plane; ++p) {
-        const LumaGain g = luma_gain(luma(sharp.data(), plane, p), luma(wide.data(), plane, p));
+        const LumaGain g = luma_gain(rec709_luminance(&sharp[p], plane), rec709_luminance(&wide[p], plane));
         float d_gain = 0;
         for (int c = 0; c < 3; ++c) d_gain += d_result[size_t(c) * plane + p] * wide[size_t(c) * plane + p];
         for (int c = 0; c < 3; ++c) {
             const size_t i = size_t(c) * plane + p;
-            d_sharp[i] = d_gain * g.d_sharp * luma_weights[c];
-            d_wide[i] = d_result[i] * g.gain + d_gain * g.d_wide * luma_weights[c];
+            d_sharp[i] = d_gain * g.d_sharp * rec709_luma[c];
+            d_wide[i] = d_result[i] * g.gain + d_gain * g.d_wide * rec709_luma[c];
         }
     }
     reconstruct_stack_backward(d.kernel_size, d.scales, st.luma, full, std::move(d_sharp), d_head);

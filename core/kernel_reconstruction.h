@@ -57,8 +57,6 @@ struct ReconstructionDesc {
 
 /// Bound of Y_sharp / Y_wide in the two-reconstruction merge.
 constexpr float max_luma_gain = 8.f;
-/// Rec. 709 luminance weights of linear RGB: the training renders' primaries.
-constexpr float luma_weights[3] = {0.2126f, 0.7152f, 0.0722f};
 
 /// What forward() keeps of one reconstruction for backward(): per scale its (linear)
 /// colour, softmax weights, filtered and combined images, and blend weights (the

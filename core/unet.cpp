@@ -6,6 +6,7 @@
 #include "kernel_reconstruction.h"
 
 #include <algorithm>
+#include <utility>
 
 namespace specden::core {
 
@@ -66,19 +67,34 @@ UNetDesc UNetDesc::balanced_kernel_yxy()
     return d;
 }
 
+namespace {
+// The built-in networks, in one list that names() and by_name() both read.
+const std::vector<std::pair<std::string, UNetDesc (*)()>>& builtins()
+{
+    static const std::vector<std::pair<std::string, UNetDesc (*)()>> all{
+        {"srd", &UNetDesc::srd},
+        {"balanced", &UNetDesc::balanced},
+        {"fast", &UNetDesc::fast},
+        {"balanced-kernel", &UNetDesc::balanced_kernel},
+        {"balanced-kernel-yxy", &UNetDesc::balanced_kernel_yxy}};
+    return all;
+}
+}  // namespace
+
 const std::vector<std::string>& UNetDesc::names()
 {
-    static const std::vector<std::string> all{"srd", "balanced", "fast", "balanced-kernel", "balanced-kernel-yxy"};
+    static const std::vector<std::string> all = [] {
+        std::vector<std::string> n;
+        for (const auto& b : builtins()) n.push_back(b.first);
+        return n;
+    }();
     return all;
 }
 
 UNetDesc UNetDesc::by_name(const std::string& name)
 {
-    if (name == "srd") return srd();
-    if (name == "balanced") return balanced();
-    if (name == "fast") return fast();
-    if (name == "balanced-kernel") return balanced_kernel();
-    if (name == "balanced-kernel-yxy") return balanced_kernel_yxy();
+    for (const auto& [n, make] : builtins())
+        if (n == name) return make();
     std::string expected;
     for (const std::string& n : names()) expected += (expected.empty() ? "" : ", ") + n;
     SPECDEN_ERROR("unknown network \"", name, "\" (expected one of ", expected, ")");

@@ -4,6 +4,7 @@
 #include "core/demodulation.h"
 #include "core/error.h"
 #include "core/image_stats.h"
+#include "core/luminance.h"
 #include "plugin/prepare.h"
 
 #include <algorithm>
@@ -21,7 +22,7 @@ namespace {
 void make_achromatic(std::vector<float>& rgb)
 {
     for (size_t i = 0; i + 2 < rgb.size(); i += 3) {
-        const float y = 0.2126f * rgb[i] + 0.7152f * rgb[i + 1] + 0.0722f * rgb[i + 2];
+        const float y = core::rec709_luminance(&rgb[i]);
         rgb[i] = rgb[i + 1] = rgb[i + 2] = y;
     }
 }
