@@ -49,6 +49,10 @@ target_compile_options(specden_core PRIVATE -Wall -Wextra)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_source_files_properties(transfer.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math")
 endif()
+# The colour anchor's loops run in AVX-512 / AVX2 clones (vector_clones.h). No fused
+# multiply-adds there, so every clone rounds as the baseline build does: the same bits
+# whatever the CPU.
+set_source_files_properties(colour_anchor.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
 add_executable(specden-init-model init_model_main.cpp)
 target_link_libraries(specden-init-model PRIVATE specden_core)

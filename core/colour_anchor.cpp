@@ -4,6 +4,7 @@
 #include "error.h"
 #include "luminance.h"
 #include "metrics.h"  // display_from_linear
+#include "vector_clones.h"
 
 #include <algorithm>
 #include <cmath>
@@ -16,7 +17,7 @@ namespace {
 /// exp(-t / 2) to within 3 % where it matters (t < 8), as (1 - t/128)^64: a few
 /// multiplies that vectorise, where the exponential would cost more than the rest of
 /// a tap. 0 from t = 128 on.
-inline float range_weight(float t)
+SPECDEN_INLINE float range_weight(float t)
 {
     float v = 1.f - t * (1.f / 128.f);
     v = 0.5f * (v + std::fabs(v));  // max(v, 0) in a form GCC 12 vectorises
@@ -51,10 +52,57 @@ struct PaddedPlanes {
 float luminance(const float* c) { return rec709_luminance(c); }
 
 /// The weight of tap q for pixel p: spatial weight times how alike the two look.
-inline float tap_weight(float spatial, float q0, float q1, float q2, float p0, float p1, float p2, float inv_range)
+SPECDEN_INLINE float tap_weight(float spatial, float q0, float q1, float q2, float p0, float p1, float p2, float inv_range)
 {
     const float d0 = q0 - p0, d1 = q1 - p1, d2 = q2 - p2;
     return spatial * range_weight((d0 * d0 + d1 * d1 + d2 * d2) * inv_range);
+}
+
+/// Rows of a block: one tap's contribution to the first pass's sums (weight W, the
+/// input's and the output's weighted sums N and O, and the squared residuals' V), for
+/// `n` pixels whose guide values start at p[c], the tap's at q[c].
+constexpr int block = 256;
+SPECDEN_VECTOR_CLONES void add_mean_tap(float (*sums)[block], int n, float s, const float* const q[3],
+                                        const float* const in[3], const float* const out[3],
+                                        const float* const p[3], float inv_range)
+{
+    float *Ws = sums[0], *N0 = sums[1], *N1 = sums[2], *N2 = sums[3], *O0 = sums[4], *O1 = sums[5], *O2 = sums[6],
+          *V0 = sums[7], *V1 = sums[8], *V2 = sums[9];
+    const float *q0 = q[0], *q1 = q[1], *q2 = q[2], *p0 = p[0], *p1 = p[1], *p2 = p[2];
+    const float *n0 = in[0], *n1 = in[1], *n2 = in[2], *o0 = out[0], *o1 = out[1], *o2 = out[2];
+#pragma omp simd
+    for (int x = 0; x < n; ++x) {
+        const float wt = tap_weight(s, q0[x], q1[x], q2[x], p0[x], p1[x], p2[x], inv_range);
+        const float wt2 = wt * wt;
+        Ws[x] += wt;
+        N0[x] += wt * n0[x];
+        N1[x] += wt * n1[x];
+        N2[x] += wt * n2[x];
+        O0[x] += wt * o0[x];
+        O1[x] += wt * o1[x];
+        O2[x] += wt * o2[x];
+        V0[x] += wt2 * (n0[x] - o0[x]) * (n0[x] - o0[x]);
+        V1[x] += wt2 * (n1[x] - o1[x]) * (n1[x] - o1[x]);
+        V2[x] += wt2 * (n2[x] - o2[x]) * (n2[x] - o2[x]);
+    }
+}
+
+/// One tap of the smoothing pass: the weight and the four gains' weighted sums.
+SPECDEN_VECTOR_CLONES void add_gain_tap(float (*sums)[block], int n, float s, const float* const q[3],
+                                        const float* const g[4], const float* const p[3], float inv_range)
+{
+    float *Ws = sums[0], *G0 = sums[1], *G1 = sums[2], *G2 = sums[3], *G3 = sums[4];
+    const float *q0 = q[0], *q1 = q[1], *q2 = q[2], *p0 = p[0], *p1 = p[1], *p2 = p[2];
+    const float *g0 = g[0], *g1 = g[1], *g2 = g[2], *g3 = g[3];
+#pragma omp simd
+    for (int x = 0; x < n; ++x) {
+        const float wt = tap_weight(s, q0[x], q1[x], q2[x], p0[x], p1[x], p2[x], inv_range);
+        Ws[x] += wt;
+        G0[x] += wt * g0[x];
+        G1[x] += wt * g1[x];
+        G2[x] += wt * g2[x];
+        G3[x] += wt * g3[x];
+    }
 }
 
 /// The gain that takes a local mean `mean` of the output towards the input's, mean +
@@ -150,7 +198,6 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
 
     // Row sums one tap at a time over a block of the row: contiguous and vectorised,
     // and a block's sums stay in the L1 cache across the taps.
-    constexpr int block = 256;
     const int blocks = (w + block - 1) / block;
 #pragma omp parallel
     {
@@ -163,40 +210,21 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
                 const int y = 2 * half_y;
                 const int x0 = b * block, n = std::min(block, w - x0);
                 for (auto& row : sums) std::fill_n(row, n, 0.f);
-                float *Ws = sums[0], *N0 = sums[1], *N1 = sums[2], *N2 = sums[3], *O0 = sums[4], *O1 = sums[5],
-                      *O2 = sums[6], *V0 = sums[7], *V1 = sums[8], *V2 = sums[9];
-                const float *p0 = guide.row(0, y) + x0, *p1 = guide.row(1, y) + x0, *p2 = guide.row(2, y) + x0;
+                const float* p[3] = {guide.row(0, y) + x0, guide.row(1, y) + x0, guide.row(2, y) + x0};
                 for (int i = 0; i < taps; ++i) {
                     const int qy = std::clamp(y + offsets[size_t(i)], 0, h - 1);
                     for (int j = 0; j < taps; ++j) {
                         const int dx = x0 + offsets[size_t(j)];
-                        const float s = spatial[size_t(i) * taps + j];
-                        const float *q0 = guide.row(0, qy) + dx, *q1 = guide.row(1, qy) + dx,
-                                    *q2 = guide.row(2, qy) + dx;
-                        const float *n0 = noisy.row(0, qy) + dx, *n1 = noisy.row(1, qy) + dx,
-                                    *n2 = noisy.row(2, qy) + dx;
-                        const float *o0 = net.row(0, qy) + dx, *o1 = net.row(1, qy) + dx, *o2 = net.row(2, qy) + dx;
-#pragma omp simd
-                        for (int x = 0; x < n; ++x) {
-                            const float wt = tap_weight(s, q0[x], q1[x], q2[x], p0[x], p1[x], p2[x], inv_range);
-                            const float wt2 = wt * wt;
-                            Ws[x] += wt;
-                            N0[x] += wt * n0[x];
-                            N1[x] += wt * n1[x];
-                            N2[x] += wt * n2[x];
-                            O0[x] += wt * o0[x];
-                            O1[x] += wt * o1[x];
-                            O2[x] += wt * o2[x];
-                            V0[x] += wt2 * (n0[x] - o0[x]) * (n0[x] - o0[x]);
-                            V1[x] += wt2 * (n1[x] - o1[x]) * (n1[x] - o1[x]);
-                            V2[x] += wt2 * (n2[x] - o2[x]) * (n2[x] - o2[x]);
-                        }
+                        const float* q[3] = {guide.row(0, qy) + dx, guide.row(1, qy) + dx, guide.row(2, qy) + dx};
+                        const float* in[3] = {noisy.row(0, qy) + dx, noisy.row(1, qy) + dx, noisy.row(2, qy) + dx};
+                        const float* out[3] = {net.row(0, qy) + dx, net.row(1, qy) + dx, net.row(2, qy) + dx};
+                        add_mean_tap(sums, n, spatial[size_t(i) * taps + j], q, in, out, p, inv_range);
                     }
                 }
                 for (int x = 0; x < n; ++x) {
                     // The centre tap always weighs 1: W > 0.
                     constexpr double luma[3] = {0.2126, 0.7152, 0.0722};
-                    const double W = Ws[x], W2 = W * W;
+                    const double W = sums[0][x], W2 = W * W;
                     double mean_o[3], diff[3], luma_o = 0, luma_diff = 0, luma_var = 0;
                     for (int c = 0; c < 3; ++c) {
                         mean_o[c] = double(sums[4 + c][x]) / W;
@@ -237,31 +265,23 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
                 for (int b = 0; b < blocks; ++b) {
                     const int x0 = b * block, n = std::min(block, w - x0);
                     for (auto& row : sums) std::fill_n(row, n, 0.f);
-                    float *Ws = sums[0], *G0 = sums[1], *G1 = sums[2], *G2 = sums[3], *G3 = sums[4];
-                    const float *p0 = guide.row(0, y) + x0, *p1 = guide.row(1, y) + x0, *p2 = guide.row(2, y) + x0;
+                    const float* p[3] = {guide.row(0, y) + x0, guide.row(1, y) + x0, guide.row(2, y) + x0};
                     for (int dy = -smooth_radius; dy <= smooth_radius; ++dy) {
                         const int qy = y + dy;
                         if (qy < 0 || qy >= h || qy % 2 != 0) continue;  // the rows with gains
                         for (int dx = -smooth_radius; dx <= smooth_radius; ++dx) {
-                            const float s = near[size_t(dy + smooth_radius) * side + (dx + smooth_radius)];
-                            const float *q0 = guide.row(0, qy) + x0 + dx, *q1 = guide.row(1, qy) + x0 + dx,
-                                        *q2 = guide.row(2, qy) + x0 + dx;
-                            const float *g0 = gains.row(0, qy) + x0 + dx, *g1 = gains.row(1, qy) + x0 + dx,
-                                        *g2 = gains.row(2, qy) + x0 + dx, *g3 = gains.row(3, qy) + x0 + dx;
-#pragma omp simd
-                            for (int x = 0; x < n; ++x) {
-                                const float wt =
-                                    tap_weight(s, q0[x], q1[x], q2[x], p0[x], p1[x], p2[x], inv_range);
-                                Ws[x] += wt;
-                                G0[x] += wt * g0[x];
-                                G1[x] += wt * g1[x];
-                                G2[x] += wt * g2[x];
-                                G3[x] += wt * g3[x];
-                            }
+                            const float* q[3] = {guide.row(0, qy) + x0 + dx, guide.row(1, qy) + x0 + dx,
+                                                 guide.row(2, qy) + x0 + dx};
+                            const float* g[4] = {gains.row(0, qy) + x0 + dx, gains.row(1, qy) + x0 + dx,
+                                                 gains.row(2, qy) + x0 + dx, gains.row(3, qy) + x0 + dx};
+                            add_gain_tap(sums, n, near[size_t(dy + smooth_radius) * side + (dx + smooth_radius)], q,
+                                         g, p, inv_range);
                         }
                     }
                     for (int x = 0; x < n; ++x) {
-                        const float g[4] = {G0[x] / Ws[x], G1[x] / Ws[x], G2[x] / Ws[x], G3[x] / Ws[x]};
+                        const float* Ws = sums[0];
+                        const float g[4] = {sums[1][x] / Ws[x], sums[2][x] / Ws[x], sums[3][x] / Ws[x],
+                                            sums[4][x] / Ws[x]};
                         changed += apply_gains(output.at(x0 + x, y), g);
                     }
                 }
