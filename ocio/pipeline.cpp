@@ -54,6 +54,14 @@ bool uses(Mode m, Net n)
 
 const char* name_of(Mode m) { return recipe(m).name; }
 
+core::ColourAnchor preview_anchor()
+{
+    core::ColourAnchor a;
+    a.max_gain = 1.5f;
+    a.max_luminance_gain = 1.5f;
+    return a;
+}
+
 Mode parse_mode(const std::string& text)
 {
     std::string names;
@@ -87,7 +95,7 @@ Pipeline::Pipeline(PipelineModels models, const PipelineOptions& options)
     : m_progress(options.progress), m_symmetric(options.symmetric), m_config(options.ocio_config),
       m_yuv(m_config, options.working_space, options.yuv_space)
 {
-    // The anchor on every network but the preview (speed); on mc too, whose luminance
+    // The anchor on every network, the preview's with its own bounds; on mc too, whose luminance
     // the merge takes: its luminance gain corrects that where it strays from the
     // input's local mean (merge 0.90x / 0.83x the error).
     core::FilterOptions anchored = options.filter;
@@ -96,6 +104,8 @@ Pipeline::Pipeline(PipelineModels models, const PipelineOptions& options)
     colour.rotate_channels = options.symmetric;
     core::FilterOptions preview = options.filter;
     preview.rotate_channels = options.symmetric_fast;
+    preview.anchor_colour = options.anchor_fast;
+    preview.anchor = preview_anchor();
     m_srd = core::FilterSet(std::move(models.srd), colour);
     m_mc = core::FilterSet(std::move(models.mc), anchored);
     m_single = core::FilterSet(std::move(models.single), colour);

@@ -45,8 +45,10 @@ struct PipelineOptions {
     bool symmetric = false;
     bool symmetric_fast = false;  ///< the same for the preview network
     /// The colour anchor (core/colour_anchor.h) on SRd's, mc's and the all-in-one
-    /// network's output: not on the preview network (speed).
+    /// network's output.
     bool anchor_colour = false;
+    /// The same for the preview network, with wider gain bounds (preview_anchor()).
+    bool anchor_fast = false;
 };
 
 struct PipelineReport {
@@ -67,6 +69,13 @@ struct PipelineReport {
 struct PipelineModels {
     std::vector<core::Model> srd, mc, single, fast;
 };
+
+/// The preview's anchor: the default window, gains bounded at 1.5 rather than 1.15 / 1.25.
+/// The preview network paints more colour than the others (1.6x / 2.2x the noisy input's
+/// colour shift at 16 / 64 spp on the six held-out scenes with two references), so its
+/// anchor must be let move it further; with 1.5 it ends at 0.62x / 0.87x the input's, with
+/// the default bounds at 0.75x / 1.06x (README, Results).
+core::ColourAnchor preview_anchor();
 
 class Pipeline {
 public:

@@ -73,14 +73,16 @@ target_compile_definitions(specden_tests PRIVATE
   # mix-trained default 495, 1.13x.
   SPECDEN_MAX_GLASS_TRUTH_MSE=400
   SPECDEN_MAX_GLASS_SHIFT_RATIO=0.8
-  # The fast preview (stage 3, fp32), grid / glass crop: +4.44 / +7.08 dB, chroma MSE
-  # 0.41x / 0.19x the input's, colour shift 1.69x / 2.68x the input's (no anchor: it
-  # paints colour). Stage 2 had +1.40 / +6.82 dB, 0.69x / 0.21x, 3.85x / 3.67x, which
-  # the grid gain, the chroma factor and the shift bound fail.
-  SPECDEN_MIN_FAST_TEXTURE_PSNR_GAIN_DB=3.5
+  # The fast preview (stage 3, fp32, with its anchor), grid / glass crop: +6.29 / +7.32 dB,
+  # chroma MSE 0.26x / 0.19x the input's, colour shift 0.28x / 1.97x the input's. Without
+  # the anchor (as it shipped before) +4.44 / +7.08 dB, 0.41x / 0.19x, 1.69x / 2.68x,
+  # which the grid gain, the chroma factor and both shift bounds fail; stage 2 had
+  # +1.40 / +6.82 dB, 0.69x / 0.21x, 3.85x / 3.67x.
+  SPECDEN_MIN_FAST_TEXTURE_PSNR_GAIN_DB=5.5
   SPECDEN_MIN_FAST_GLASS_PSNR_GAIN_DB=6.0
-  SPECDEN_MIN_FAST_CHROMA_FACTOR=2.0
-  SPECDEN_MAX_FAST_SHIFT_RATIO=3.0)
+  SPECDEN_MIN_FAST_CHROMA_FACTOR=3.0
+  SPECDEN_MAX_FAST_TEXTURE_SHIFT_RATIO=0.6
+  SPECDEN_MAX_FAST_GLASS_SHIFT_RATIO=2.3)
 doctest_discover_tests(specden_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 find_package(Python3 COMPONENTS Interpreter)

@@ -103,9 +103,9 @@ TEST_CASE("models: the default output keeps the texture the albedo shows, better
 
 TEST_CASE("models: the fast preview denoises the textured grid and the glass crop by its stated margins")
 {
-    // The preview runs alone and without the colour anchor (speed), so its own margins:
-    // the texture it keeps, the chroma noise it removes, and a bound on the colour it
-    // paints, which is above the input's.
+    // The preview runs alone, one pass, with its own anchor bounds, so its own margins:
+    // the texture it keeps, the chroma noise it removes, and the colour it paints (on the
+    // glass crop still above the input's).
     Options opt;
     opt.precision = "fp32";
     auto pipeline = load_pipeline(opt, {true, true, false, true});  // eval runs SRd and MC too
@@ -127,9 +127,10 @@ TEST_CASE("models: the fast preview denoises the textured grid and the glass cro
                      << fast.colour_shift);
         const bool grid = crop == "texture64";
         const double min_gain = grid ? SPECDEN_MIN_FAST_TEXTURE_PSNR_GAIN_DB : SPECDEN_MIN_FAST_GLASS_PSNR_GAIN_DB;
+        const double max_shift = grid ? SPECDEN_MAX_FAST_TEXTURE_SHIFT_RATIO : SPECDEN_MAX_FAST_GLASS_SHIFT_RATIO;
         CHECK(fast.psnr - noisy.psnr >= min_gain);
         CHECK(fast.chroma_mse * SPECDEN_MIN_FAST_CHROMA_FACTOR <= noisy.chroma_mse);
-        CHECK(fast.colour_shift <= SPECDEN_MAX_FAST_SHIFT_RATIO * noisy.colour_shift);
+        CHECK(fast.colour_shift <= max_shift * noisy.colour_shift);
     }
 }
 

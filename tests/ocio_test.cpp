@@ -174,7 +174,7 @@ TEST_CASE("ocio: a missing or invalid config, or an unknown colour space, is a c
     CHECK_THROWS_WITH_AS(ocio::parse_mode("blend"), doctest::Contains("unknown mode \"blend\""), Error);
 }
 
-TEST_CASE("pipeline: the colour anchor runs on SRd and on MC, whose luminance the merge takes, and not on the preview")
+TEST_CASE("pipeline: the colour anchor runs on SRd, on MC, whose luminance the merge takes, and on the preview")
 {
     const core::Model srd = core::Model::untrained(core::UNetDesc::srd(), core::Features::all(),
                                                    core::TransferKind::Linear, 1);
@@ -196,6 +196,7 @@ TEST_CASE("pipeline: the colour anchor runs on SRd and on MC, whose luminance th
         ocio::PipelineOptions po;
         po.filter.precision = core::Precision::FP32;
         po.anchor_colour = anchor;
+        po.anchor_fast = anchor;
         ocio::Pipeline pipeline({{srd}, {mc}, {}, {fast}}, po);
         const ocio::PipelineReport merged = pipeline.run(ocio::Mode::Merged, in, ImageView::packed(out.data(), w, h, 3));
         REQUIRE(merged.srd.has_value());
@@ -206,7 +207,9 @@ TEST_CASE("pipeline: the colour anchor runs on SRd and on MC, whose luminance th
         CHECK((merged.mc->anchored_pixels > 0) == anchor);
         const ocio::PipelineReport preview = pipeline.run(ocio::Mode::Fast, in, ImageView::packed(out.data(), w, h, 3));
         REQUIRE(preview.fast.has_value());
-        CHECK(preview.fast->anchored_pixels == -1);
+        // The untrained preview's output is near black, which no gain can move: that the
+        // anchor ran (0 or more pixels changed, not -1) is what is checked here.
+        CHECK((preview.fast->anchored_pixels >= 0) == anchor);
     }
 }
 

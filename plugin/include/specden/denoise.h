@@ -96,8 +96,9 @@ struct Options {
     int symmetric = -1;
     /// Take the colour network's local mean colour and luminance back to the input's
     /// where the two differ by more than the input's noise (a weighted average of the
-    /// input's own pixels is an unbiased estimate; see the README's Results). -1 (default):
-    /// on in every mode but "fast"; 0: off; 1: on (but not in "fast").
+    /// input's own pixels is an unbiased estimate; see the README's Results). -1 (default)
+    /// and 1: on in every mode ("fast" with wider gain bounds, at about 1.4x the preview's
+    /// time); 0: off.
     int anchor = -1;
     /// Progress and cancellation for every run (see Progress).
     Progress progress;
