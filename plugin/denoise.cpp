@@ -116,9 +116,15 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         // dst == color (as ImageBufAlgo allows): RGB is replaced in place, sparing a
         // copy of every channel of the frame.
         const bool in_place = &dst == &color && can_write_in_place(dst, p, m_impl->opt.layer);
+        // dst already holds a frame of this shape (a caller denoising frame after frame
+        // into one ImageBuf): the copy goes into its pixels. A fresh buffer's first touch
+        // of every page cost more than the copy (about a fifth of a 720p preview frame).
+        const bool refill = !in_place && &dst != &color && can_refill(dst, color, p, m_impl->opt.layer);
         OIIO::ImageBuf result;
         if (in_place)
             set_rgb(dst, p, out);
+        else if (refill)
+            refill_with_rgb(dst, color, p, out);
         else
             result = image_with_rgb(color, p, out, m_impl->opt.layer);
         const double output_seconds = since(t);
@@ -159,7 +165,7 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
                                            std::pair{m.depth, "depth"}, std::pair{m.variance, "variance"}})
                 if (on) report->missing_inputs.emplace_back(name);
         }
-        if (!in_place) dst = std::move(result);
+        if (!in_place && !refill) dst = std::move(result);
         return true;
     } catch (const std::exception& e) {
         dst.errorfmt("{}", e.what());

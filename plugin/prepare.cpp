@@ -290,6 +290,27 @@ bool can_write_in_place(const OIIO::ImageBuf& image, const Prepared& p, const st
            all.yend == p.roi.yend && all.depth() == 1;
 }
 
+bool can_refill(const OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Prepared& p, const std::string& layer)
+{
+    if (!can_write_in_place(dst, p, layer)) return false;
+    const OIIO::ImageSpec &d = dst.spec(), &c = color.spec();
+    return d.channelformats.empty() && d.channelnames == c.channelnames && d.full_x == c.full_x &&
+           d.full_y == c.full_y && d.full_width == c.full_width && d.full_height == c.full_height &&
+           d.full_z == c.full_z && d.full_depth == c.full_depth && d.z == c.z && d.tile_width == 0;
+}
+
+void refill_with_rgb(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Prepared& p,
+                     const std::vector<float>& rgb)
+{
+    if (!OIIO::ImageBufAlgo::copy(dst, color, OIIO::TypeDesc::FLOAT, p.roi))
+        SPECDEN_ERROR(image_name(color, "colour image"), ": ", dst.geterror());
+    // The metadata is this frame's, not the last one's.
+    dst.specmod().extra_attribs = color.spec().extra_attribs;
+    dst.specmod().alpha_channel = color.spec().alpha_channel;
+    dst.specmod().z_channel = color.spec().z_channel;
+    set_rgb(dst, p, rgb);
+}
+
 NetworksWanted networks_for(const std::string& mode)
 {
     const ocio::Mode m = ocio::parse_mode(mode);

@@ -60,6 +60,15 @@ void set_rgb(OIIO::ImageBuf& image, const Prepared& p, const std::vector<float>&
 /// float buffer in memory whose extent is the ROI, and no layer to add.
 bool can_write_in_place(const OIIO::ImageBuf& image, const Prepared& p, const std::string& layer);
 
+/// True where `dst`, another image than `color`, is laid out as image_with_rgb's result
+/// would be (float, in memory, the ROI's window, the same channels and display window),
+/// so that refill_with_rgb can write that result into its pixels.
+bool can_refill(const OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Prepared& p, const std::string& layer);
+
+/// image_with_rgb's result, written into `dst` (see can_refill): pixels and metadata.
+void refill_with_rgb(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Prepared& p,
+                     const std::vector<float>& rgb);
+
 /// Which networks a pipeline loads.
 struct NetworksWanted {
     bool srd = false, mc = false, single = false, fast = false;

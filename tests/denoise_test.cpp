@@ -101,6 +101,36 @@ TEST_CASE("denoise: dst may be the colour image: a float buffer changes in place
     CHECK(OIIO::ImageBufAlgo::compare(half, copy, 0, 0).maxerror == 0.0);
 }
 
+TEST_CASE("denoise: a dst of the frame's shape is written in place, as a fresh result would be")
+{
+    // A caller denoising frame after frame into one ImageBuf: the second frame goes into
+    // the first's pixels, and comes out as it would into an empty dst, metadata included.
+    OIIO::ImageBuf first(fixture);
+    REQUIRE(first.read(0, 0, true, OIIO::TypeDesc::FLOAT));
+    OIIO::ImageBuf second = OIIO::ImageBufAlgo::mul(first, 0.5f);
+    second.specmod().attribute("specden:test", "second frame");
+    second.specmod().erase_attribute("samplesPerPixel");
+    Denoiser d(test_options());
+    REQUIRE(d.ok());
+    OIIO::ImageBuf fresh;
+    REQUIRE_MESSAGE(d.run(fresh, second), fresh.geterror());
+    OIIO::ImageBuf reused;
+    REQUIRE_MESSAGE(d.run(reused, first), reused.geterror());
+    const void* pixels = reused.localpixels();
+    REQUIRE(pixels != nullptr);
+    REQUIRE_MESSAGE(d.run(reused, second), reused.geterror());
+    CHECK(reused.localpixels() == pixels);
+    CHECK(OIIO::ImageBufAlgo::compare(reused, fresh, 0, 0).maxerror == 0.0);
+    CHECK(reused.spec().serialize(OIIO::ImageSpec::SerialText) == fresh.spec().serialize(OIIO::ImageSpec::SerialText));
+    CHECK(reused.spec().get_string_attribute("specden:test") == "second frame");
+    CHECK(reused.spec().get_int_attribute("samplesPerPixel", -1) == -1);
+    // A dst of another shape is replaced, as before.
+    OIIO::ImageBuf small(OIIO::ImageSpec(8, 8, 3, OIIO::TypeDesc::FLOAT));
+    REQUIRE_MESSAGE(d.run(small, second), small.geterror());
+    CHECK(small.spec().width == second.spec().width);
+    CHECK(OIIO::ImageBufAlgo::compare(small, fresh, 0, 0).maxerror == 0.0);
+}
+
 TEST_CASE("denoise: NaN and Inf inputs are processed, counted and reported")
 {
     OIIO::ImageBuf src(fixture);

@@ -370,7 +370,7 @@ const std::vector<Command>& commands()
           {"variancech", "names", "discovered", "per-sample variance channels, e.g. Variance.R,Variance.G,Variance.B"},
           {"spp", "N", "samplesPerPixel", "samples per pixel, which turn variance into the pixel's noise"},
           {"symmetric", "0|1", "1 (0 in mode fast)", "average the colour network over the rotations of R, G, B: a better colour estimate at 3x its cost (grey stays grey either way)"},
-          {"anchor", "0|1", "1", "take the colour network's local mean colour and luminance back to the input's where they differ by more than its noise (mode fast: 0 is about 1.4x faster and paints colour)"},
+          {"anchor", "0|1", "1", "take the colour network's local mean colour and luminance back to the input's where they differ by more than its noise (mode fast: 0 is about 1.7x faster and paints colour)"},
           {"varmodel", "path|none", "none (no variance model ships)", "SRd weights trained with the variance feature, used for renders that have variance"}},
          denoise_command},
         {"-o", 1, "FILE", "Write the top image (temporary file, then rename)", true,

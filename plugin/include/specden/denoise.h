@@ -97,7 +97,7 @@ struct Options {
     /// Take the colour network's local mean colour and luminance back to the input's
     /// where the two differ by more than the input's noise (a weighted average of the
     /// input's own pixels is an unbiased estimate; see the README's Results). -1 (default)
-    /// and 1: on in every mode ("fast" with wider gain bounds, at about 1.4x the preview's
+    /// and 1: on in every mode ("fast" with wider gain bounds, at about 1.7x the preview's
     /// time); 0: off.
     int anchor = -1;
     /// Progress and cancellation for every run (see Progress).
