@@ -278,8 +278,8 @@ int64_t anchor_colour(const ImageView& input, const ImageView& output, float exp
                                          g, p, inv_range);
                         }
                     }
+                    const float* Ws = sums[0];
                     for (int x = 0; x < n; ++x) {
-                        const float* Ws = sums[0];
                         const float g[4] = {sums[1][x] / Ws[x], sums[2][x] / Ws[x], sums[3][x] / Ws[x],
                                             sums[4][x] / Ws[x]};
                         changed += apply_gains(output.at(x0 + x, y), g);

@@ -104,7 +104,7 @@ Pipeline::Pipeline(PipelineModels models, const PipelineOptions& options)
     colour.rotate_channels = options.symmetric;
     core::FilterOptions preview = options.filter;
     preview.rotate_channels = options.symmetric_fast;
-    preview.anchor_colour = options.anchor_fast;
+    preview.anchor_colour = options.anchor_colour;
     preview.anchor = preview_anchor();
     m_srd = core::FilterSet(std::move(models.srd), colour);
     m_mc = core::FilterSet(std::move(models.mc), anchored);

@@ -44,11 +44,9 @@ struct PipelineOptions {
     /// FilterOptions::rotate_channels.
     bool symmetric = false;
     bool symmetric_fast = false;  ///< the same for the preview network
-    /// The colour anchor (core/colour_anchor.h) on SRd's, mc's and the all-in-one
-    /// network's output.
+    /// The colour anchor (core/colour_anchor.h) on every network's output, the
+    /// preview's with wider gain bounds (preview_anchor()).
     bool anchor_colour = false;
-    /// The same for the preview network, with wider gain bounds (preview_anchor()).
-    bool anchor_fast = false;
 };
 
 struct PipelineReport {

@@ -119,7 +119,7 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         // dst already holds a frame of this shape (a caller denoising frame after frame
         // into one ImageBuf): the copy goes into its pixels. A fresh buffer's first touch
         // of every page cost more than the copy (about a fifth of a 720p preview frame).
-        const bool refill = !in_place && &dst != &color && can_refill(dst, color, p, m_impl->opt.layer);
+        const bool refill = !in_place && can_refill(dst, color, p, m_impl->opt.layer);
         OIIO::ImageBuf result;
         if (in_place)
             set_rgb(dst, p, out);

@@ -338,7 +338,6 @@ std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, NetworksWanted
     po.symmetric = opt.symmetric != 0;
     po.symmetric_fast = opt.symmetric > 0;
     po.anchor_colour = opt.anchor != 0;
-    po.anchor_fast = opt.anchor != 0;
     ocio::PipelineModels models;
     if (wanted.srd) {
         models.srd.push_back(load_model(opt.model, "srd"));

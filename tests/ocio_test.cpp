@@ -196,7 +196,6 @@ TEST_CASE("pipeline: the colour anchor runs on SRd, on MC, whose luminance the m
         ocio::PipelineOptions po;
         po.filter.precision = core::Precision::FP32;
         po.anchor_colour = anchor;
-        po.anchor_fast = anchor;
         ocio::Pipeline pipeline({{srd}, {mc}, {}, {fast}}, po);
         const ocio::PipelineReport merged = pipeline.run(ocio::Mode::Merged, in, ImageView::packed(out.data(), w, h, 3));
         REQUIRE(merged.srd.has_value());
