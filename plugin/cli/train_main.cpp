@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 using namespace specden;
@@ -130,9 +131,26 @@ int run(int argc, const char** argv, core::train::Collective* processes)
         .help("Start --net from FILE's weights wherever a layer has the same shape (e.g. a kernel-predicting head on a trained direct network); the other layers start as --net's own")
         .defaultval("");
     ap.arg("--ocio FILE").help("OCIO config for the luma-chroma matrix").defaultval("");
+    std::vector<std::pair<std::string, std::string>> meta;
+    ap.arg("--meta KEY=VALUE")
+        .help("Extra metadata for the exported weights (repeat for several): a recipe's name and its data list's checksum")
+        .action([&](OIIO::cspan<const char*> a) {
+            const std::string kv = a[1];
+            const size_t eq = kv.find('=');
+            if (eq == 0 || eq == std::string::npos) SPECDEN_ERROR("--meta ", kv, ": expected KEY=VALUE");
+            meta.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
+        });
     ap.arg("-o FILE").dest("output").help("Trained weights file to write").defaultval("");
     if (ap.parse_args(argc, argv) < 0)
         SPECDEN_ERROR(ap.geterror());
+    // A label must not change what the weights are, or hide what the run wrote: checked
+    // before training, not after it.
+    static const char* own_keys[] = {"format", "format_version", "network", "features", "transfer",
+                                     "albedo_demodulation", "checkpoint_step", "trained", "provenance",
+                                     "train_steps", "train_loss", "val_psnr", "val_ssim"};
+    for (const auto& kv : meta)
+        if (std::find(std::begin(own_keys), std::end(own_keys), kv.first) != std::end(own_keys))
+            SPECDEN_ERROR("--meta ", kv.first, ": a key specden-train writes itself");
     const std::string output = ap["output"].get();
     if (data.empty() || output.empty())
         SPECDEN_ERROR("--data DIR and -o OUT.safetensors are required (see --help)");
@@ -348,12 +366,15 @@ int run(int argc, const char** argv, core::train::Collective* processes)
         history += "; started from " + fs::path(init).filename().string() + " (" +
                    (provenance_before != before.end() ? provenance_before->second : "no provenance") + ")";
     }
-    core::Model trained = trainer.model({{"trained", "true"},
-                                         {"provenance", history},
-                                         {"train_steps", std::to_string(total_steps)},
-                                         {"train_loss", loss_text},
-                                         {"val_psnr", std::to_string(v.psnr)},
-                                         {"val_ssim", std::to_string(v.ssim)}});
+    std::map<std::string, std::string> exported{{"trained", "true"},
+                                                {"provenance", history},
+                                                {"train_steps", std::to_string(total_steps)},
+                                                {"train_loss", loss_text},
+                                                {"val_psnr", std::to_string(v.psnr)},
+                                                {"val_ssim", std::to_string(v.ssim)}};
+    for (const auto& [key, value] : meta)
+        exported[key] = value;
+    core::Model trained = trainer.model(exported);
     trained.weights().save(output);
     std::printf("specden-train: wrote %s (%d skipped steps)\n%s\n", output.c_str(), skipped, history.c_str());
     return 0;
