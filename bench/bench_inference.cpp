@@ -4,8 +4,8 @@
 //
 // Each case runs in a child process (this program re-executed with --case), so the
 // peak RSS it reports is that case's alone. Usage: bench_inference [NAME_FILTER]
-#include "core/conv.h"
-#include "core/unet_filter.h"
+#include "core/engine/conv.h"
+#include "core/networks/unet_filter.h"
 
 #include <omp.h>
 #include <sys/resource.h>

@@ -2,7 +2,7 @@
 // bench_training: training throughput of a network (default srd) at crop 128 and
 // batch 8, as a ratio to one large 3x3 convolution's forward + backward (data and
 // weights) timed in the same run. Usage: bench_training [srd|balanced] [steps]
-#include "core/conv.h"
+#include "core/engine/conv.h"
 #include "core/train/backward.h"
 #include "core/train/trainer.h"
 

@@ -1,34 +1,36 @@
 # SPDX-License-Identifier: Apache-2.0
-# specden_core: the oneDNN engine. Sees neither OIIO nor OCIO.
+# specden_core: the oneDNN engine (engine/), the networks and their weights
+# (networks/), image operations (image/), training (train/) and small utilities
+# (util/). Sees neither OIIO nor OCIO.
 add_library(specden_core STATIC
-  arena_planner.cpp
-  atomic_file.cpp
-  colour_anchor.cpp
-  conv.cpp
-  demodulation.cpp
-  engine.cpp
-  features.cpp
-  filter_set.cpp
-  grey_gate.cpp
-  image_stats.cpp
-  input_process.cpp
-  json_fields.cpp
-  kernel_filter.cpp
-  kernel_reconstruction.cpp
-  kernel_reconstruction_op.cpp
-  metrics.cpp
-  model.cpp
-  network.cpp
-  op.cpp
-  output_process.cpp
-  planar.cpp
-  pool.cpp
-  tiling.cpp
-  transfer.cpp
-  unet.cpp
-  unet_filter.cpp
-  upsample.cpp
-  weights.cpp
+  engine/arena_planner.cpp
+  engine/conv.cpp
+  engine/engine.cpp
+  engine/kernel_reconstruction_op.cpp
+  engine/network.cpp
+  engine/op.cpp
+  engine/planar.cpp
+  engine/pool.cpp
+  engine/transfer.cpp
+  engine/upsample.cpp
+  networks/features.cpp
+  networks/filter_set.cpp
+  networks/kernel_filter.cpp
+  networks/kernel_reconstruction.cpp
+  networks/model.cpp
+  networks/unet.cpp
+  networks/unet_filter.cpp
+  networks/weights.cpp
+  image/colour_anchor.cpp
+  image/demodulation.cpp
+  image/grey_gate.cpp
+  image/image_stats.cpp
+  image/input_process.cpp
+  image/metrics.cpp
+  image/output_process.cpp
+  image/tiling.cpp
+  util/atomic_file.cpp
+  util/json_fields.cpp
   train/adam.cpp
   train/backward.cpp
   train/loss.cpp
@@ -47,12 +49,12 @@ target_compile_options(specden_core PRIVATE -Wall -Wextra)
 # file sees only finite values: NaN and Inf are replaced before it. GCC only: clang
 # 14 has no libmvec calls to gain, and with -ffast-math it folds the inverse to 0.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_source_files_properties(transfer.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math")
+  set_source_files_properties(engine/transfer.cpp PROPERTIES COMPILE_OPTIONS "-ffast-math")
 endif()
 # The colour anchor's loops run in AVX-512 / AVX2 clones (vector_clones.h). No fused
 # multiply-adds there, so every clone rounds as the baseline build does: the same bits
 # whatever the CPU.
-set_source_files_properties(colour_anchor.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(image/colour_anchor.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
-add_executable(specden-init-model init_model_main.cpp)
+add_executable(specden-init-model networks/init_model_main.cpp)
 target_link_libraries(specden-init-model PRIVATE specden_core)

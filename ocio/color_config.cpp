@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "color_config_impl.h"
 
-#include "core/error.h"
+#include "core/util/error.h"
 
 #include <cstdlib>
 #include <fstream>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "merge.h"
 
-#include "core/error.h"
+#include "core/util/error.h"
 
 #include <algorithm>
 #include <cmath>

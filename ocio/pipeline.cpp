@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pipeline.h"
 
-#include "core/error.h"
+#include "core/util/error.h"
 
 #include <chrono>
 #include <vector>

@@ -3,7 +3,7 @@
 // restores luminance, and their chrominance and luminance are merged in YUV.
 #pragma once
 
-#include "core/filter_set.h"
+#include "core/networks/filter_set.h"
 #include "ocio/merge.h"
 
 #include <memory>

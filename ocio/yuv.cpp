@@ -2,7 +2,7 @@
 #include "yuv.h"
 
 #include "color_config_impl.h"
-#include "core/error.h"
+#include "core/util/error.h"
 
 namespace specden::ocio {
 

@@ -2,7 +2,7 @@
 // Conversions between a working colour space and a YUV space, by OCIO processors.
 #pragma once
 
-#include "core/image_view.h"
+#include "core/image/image_view.h"
 #include "ocio/color_config.h"
 
 #include <memory>

@@ -3,7 +3,7 @@
 #include "specden/denoise.h"
 
 #include "plugin/prepare.h"
-#include "core/error.h"
+#include "core/util/error.h"
 
 #include <OpenImageIO/imagebufalgo.h>
 

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "plugin/eval.h"
 
-#include "core/error.h"
-#include "core/image_stats.h"
-#include "core/metrics.h"
+#include "core/util/error.h"
+#include "core/image/image_stats.h"
+#include "core/image/metrics.h"
 #include "plugin/prepare.h"
 
 #include <OpenImageIO/strutil.h>

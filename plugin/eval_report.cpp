@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "plugin/eval_report.h"
 
-#include "core/atomic_file.h"
-#include "core/error.h"
+#include "core/util/atomic_file.h"
+#include "core/util/error.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/strutil.h>

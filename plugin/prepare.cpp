@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "plugin/prepare.h"
 
-#include "core/error.h"
+#include "core/util/error.h"
 #include "plugin/aov.h"
 
 #include <OpenImageIO/imagebufalgo.h>

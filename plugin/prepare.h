@@ -3,7 +3,7 @@
 // pack the inputs for the engine, and load the pipeline's models.
 #pragma once
 
-#include "core/unet_filter.h"
+#include "core/networks/unet_filter.h"
 #include "ocio/pipeline.h"
 #include "specden/denoise.h"
 

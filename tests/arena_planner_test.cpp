@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "core/arena_planner.h"
+#include "core/engine/arena_planner.h"
 
 #include <doctest/doctest.h>
 

@@ -2,8 +2,8 @@
 // The colour anchor (core/colour_anchor.h): a hue or a brightness that the input's own
 // pixels do not support is taken back to theirs, detail and edges kept; noise alone
 // moves little.
-#include "core/colour_anchor.h"
-#include "core/error.h"
+#include "core/image/colour_anchor.h"
+#include "core/util/error.h"
 
 #include <doctest/doctest.h>
 

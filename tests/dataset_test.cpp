@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Training data: discovery, determinism, augmentation, and bad files named.
-#include "core/error.h"
+#include "core/util/error.h"
 #include "plugin/train/dataset.h"
 
 #include <OpenImageIO/imagebuf.h>

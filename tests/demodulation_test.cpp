@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // Albedo demodulation: the factor, its inverse, the filter's wiring, the training
 // data, and models that demodulate.
-#include "core/demodulation.h"
-#include "core/error.h"
-#include "core/unet_filter.h"
+#include "core/image/demodulation.h"
+#include "core/util/error.h"
+#include "core/networks/unet_filter.h"
 #include "plugin/train/dataset.h"
 #include "specden/denoise.h"
 #include "test_util.h"

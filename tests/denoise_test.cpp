@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // The library call and the command on real fixtures: results, and bad input.
 #include "plugin/cli/chain.h"
-#include "core/error.h"
-#include "core/features.h"
-#include "core/unet.h"
+#include "core/util/error.h"
+#include "core/networks/features.h"
+#include "core/networks/unet.h"
 #include "specden/denoise.h"
 
 #include <OpenImageIO/imagebufalgo.h>

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // Models per feature set: a render with colour only, or with some AOVs, runs the
 // default network's model for what it has, chosen per frame, and says so.
-#include "core/error.h"
-#include "core/filter_set.h"
+#include "core/util/error.h"
+#include "core/networks/filter_set.h"
 #include "plugin/cli/chain.h"
 #include "plugin/eval.h"
 #include "plugin/prepare.h"

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // The grey gate (core/grey_gate.h): an exactly grey input window gives an exactly
 // grey output in one pass, and a coloured input is left as the network made it.
-#include "core/grey_gate.h"
-#include "core/unet_filter.h"
+#include "core/image/grey_gate.h"
+#include "core/networks/unet_filter.h"
 #include "test_util.h"
 
 #include <doctest/doctest.h>

@@ -2,7 +2,7 @@
 // The kernel-predicting reconstruction's ops: what the filter keeps (normalisation,
 // grey, identity), gradients against finite differences, adjoints, and seam-free
 // crops at the support radius.
-#include "core/kernel_filter.h"
+#include "core/networks/kernel_filter.h"
 
 #include "test_util.h"
 

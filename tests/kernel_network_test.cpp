@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // Kernel-predicting networks: the multi-scale reconstruction's gradient, the
 // description, the engine against the trainer, seams, and grey in one pass.
-#include "core/error.h"
-#include "core/kernel_reconstruction.h"
+#include "core/util/error.h"
+#include "core/networks/kernel_reconstruction.h"
 #include "core/train/train_network.h"
-#include "core/unet_filter.h"
+#include "core/networks/unet_filter.h"
 #include "test_util.h"
 
 #include <doctest/doctest.h>

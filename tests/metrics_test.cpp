@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // Metrics against values worked out by hand, and the evaluation around them.
-#include "core/error.h"
-#include "core/json_fields.h"
-#include "core/metrics.h"
+#include "core/util/error.h"
+#include "core/util/json_fields.h"
+#include "core/image/metrics.h"
 #include "plugin/eval.h"
 #include "plugin/prepare.h"
 #include "test_util.h"

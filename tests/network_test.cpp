@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Whole networks through UNetFilter against the naive reference forward pass.
-#include "core/error.h"
-#include "core/unet_filter.h"
+#include "core/util/error.h"
+#include "core/networks/unet_filter.h"
 #include "test_util.h"
 
 #include <doctest/doctest.h>

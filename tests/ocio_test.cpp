@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Colour transforms, the YUV merge and the pipeline's modes.
-#include "core/error.h"
+#include "core/util/error.h"
 #include "ocio/pipeline.h"
 #include "test_util.h"
 

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // Each engine op against the naive reference on random data and awkward shapes.
-#include "core/conv.h"
-#include "core/pool.h"
-#include "core/upsample.h"
+#include "core/engine/conv.h"
+#include "core/engine/pool.h"
+#include "core/engine/upsample.h"
 #include "test_util.h"
 
 #include <doctest/doctest.h>

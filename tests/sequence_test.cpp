@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Frame sequences: oiiotool's patterns and ranges, models loaded once, failing
 // frames reported while the others are written, and resumable runs.
-#include "core/error.h"
+#include "core/util/error.h"
 #include "plugin/cli/chain.h"
 #include "plugin/cli/frames.h"
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // FilterOptions::rotate_channels: the averaged filter commutes with the cyclic
 // rotations of R, G, B, which is what keeps a grey input grey.
-#include "core/unet_filter.h"
+#include "core/networks/unet_filter.h"
 #include "test_util.h"
 
 #include <doctest/doctest.h>

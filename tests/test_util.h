@@ -2,9 +2,9 @@
 // Helpers shared by the engine tests: blocked-layout packing and seeded random data.
 #pragma once
 
-#include "core/bf16.h"
-#include "core/input_process.h"
-#include "core/tensor_desc.h"
+#include "core/engine/bf16.h"
+#include "core/image/input_process.h"
+#include "core/engine/tensor_desc.h"
 #include "reference/naive.h"
 
 #include <doctest/doctest.h>

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Properties of the pure tile planner; tiled-vs-untiled output is in network_test.
-#include "core/tiling.h"
+#include "core/image/tiling.h"
 
 #include <doctest/doctest.h>
 

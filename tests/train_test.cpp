@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // Training: gradients against finite differences, losses, optimiser, trainer.
-#include "core/error.h"
+#include "core/util/error.h"
 #include "core/train/loss.h"
 #include "core/train/train_network.h"
 #include "core/train/trainer.h"
-#include "core/unet_filter.h"
+#include "core/networks/unet_filter.h"
 #include "test_util.h"
 
 #include <doctest/doctest.h>

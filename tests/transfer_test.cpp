@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "core/error.h"
-#include "core/image_stats.h"
-#include "core/input_process.h"
-#include "core/json_fields.h"
-#include "core/transfer.h"
+#include "core/util/error.h"
+#include "core/image/image_stats.h"
+#include "core/image/input_process.h"
+#include "core/util/json_fields.h"
+#include "core/engine/transfer.h"
 #include "test_util.h"
 
 #include <doctest/doctest.h>

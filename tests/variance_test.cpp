@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // The variance feature: discovery and conversion, widening a model to it, and the
 // per-frame choice between the model with variance and the one without.
-#include "core/error.h"
-#include "core/unet_filter.h"
+#include "core/util/error.h"
+#include "core/networks/unet_filter.h"
 #include "plugin/prepare.h"
 #include "specden/denoise.h"
 #include "test_util.h"

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The safetensors weights file: round trip and every corruption the loader must refuse.
-#include "core/error.h"
-#include "core/model.h"
+#include "core/util/error.h"
+#include "core/networks/model.h"
 
 #include <doctest/doctest.h>
 

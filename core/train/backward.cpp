@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "backward.h"
+#include "core/train/backward.h"
 
-#include "core/error.h"
+#include "core/util/error.h"
 
 namespace specden::core::train {
 

@@ -3,9 +3,9 @@
 // forward primitive it differentiates.
 #pragma once
 
-#include "core/conv.h"
-#include "core/pool.h"
-#include "core/upsample.h"
+#include "core/engine/conv.h"
+#include "core/engine/pool.h"
+#include "core/engine/upsample.h"
 
 #include <vector>
 

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "loss.h"
+#include "core/train/loss.h"
 
-#include "core/error.h"
-#include "core/vector_clones.h"
+#include "core/util/error.h"
+#include "core/util/vector_clones.h"
 
 #include <algorithm>
 #include <cmath>

@@ -3,7 +3,7 @@
 // (transfer-function) space, each with its gradient written by hand.
 #pragma once
 
-#include "core/transfer.h"
+#include "core/engine/transfer.h"
 
 #include <array>
 #include <string>

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "train_network.h"
+#include "core/train/train_network.h"
 
-#include "core/bf16.h"
-#include "core/error.h"
-#include "core/planar.h"
+#include "core/engine/bf16.h"
+#include "core/util/error.h"
+#include "core/engine/planar.h"
 
 #include <algorithm>
 #include <cstdlib>

@@ -3,8 +3,8 @@
 // same build_unet as inference), then backward through every op.
 #pragma once
 
-#include "core/input_process.h"
-#include "core/model.h"
+#include "core/image/input_process.h"
+#include "core/networks/model.h"
 #include "core/train/backward.h"
 
 #include <memory>

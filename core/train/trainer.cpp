@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "trainer.h"
+#include "core/train/trainer.h"
 
-#include "core/error.h"
-#include "core/kernel_reconstruction.h"
+#include "core/util/error.h"
+#include "core/networks/kernel_reconstruction.h"
 
 #include <algorithm>
 #include <chrono>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "chain.h"
 
-#include "core/error.h"
+#include "core/util/error.h"
 #include "plugin/cli/frames.h"
 #include "plugin/prepare.h"
 #include "plugin/eval.h"

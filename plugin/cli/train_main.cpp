@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // specden-train: trains a specden network on a dataset folder, with progress,
 // validation, checkpoints that resume exactly, and export to a weights file.
-#include "core/error.h"
-#include "core/image_stats.h"
-#include "core/metrics.h"
+#include "core/util/error.h"
+#include "core/image/image_stats.h"
+#include "core/image/metrics.h"
 #include "ocio/yuv.h"
 #include "plugin/prepare.h"
 #include "plugin/train/dataset.h"

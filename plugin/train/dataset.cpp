@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "plugin/train/dataset.h"
 
-#include "core/demodulation.h"
-#include "core/error.h"
-#include "core/image_stats.h"
-#include "core/luminance.h"
+#include "core/image/demodulation.h"
+#include "core/util/error.h"
+#include "core/image/image_stats.h"
+#include "core/image/luminance.h"
 #include "plugin/prepare.h"
 
 #include <algorithm>

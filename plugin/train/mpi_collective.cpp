@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "plugin/train/mpi_collective.h"
 
-#include "core/error.h"
+#include "core/util/error.h"
 
 #include <mpi.h>
 

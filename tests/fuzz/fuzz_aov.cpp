@@ -2,7 +2,7 @@
 // libFuzzer target: AOV and layer discovery on arbitrary channel names. The input
 // is newline-separated channel names; the last line is also tried as an explicit
 // channel override (":albedoch=..."), as a user would type it.
-#include "core/error.h"
+#include "core/util/error.h"
 #include "plugin/aov.h"
 
 #include <OpenImageIO/strutil.h>

@@ -2,7 +2,7 @@
 // libFuzzer target: the command-chain parser (commands, :name=value modifiers,
 // argument counts, frame patterns, --frames). The input is NUL- or newline-
 // separated arguments. Parsing reads and writes no file.
-#include "core/error.h"
+#include "core/util/error.h"
 #include "plugin/cli/chain.h"
 #include "plugin/cli/frames.h"
 

@@ -3,9 +3,9 @@
 // with "ocio_profile_version" is a whole config file; any other is newline-
 // separated option values (working space, merge space, mode, precision,
 // transfer) as the command line passes them, against specden's shipped config.
-#include "core/engine.h"
-#include "core/error.h"
-#include "core/transfer.h"
+#include "core/engine/engine.h"
+#include "core/util/error.h"
+#include "core/engine/transfer.h"
 #include "ocio/color_config.h"
 #include "ocio/pipeline.h"
 #include "ocio/yuv.h"

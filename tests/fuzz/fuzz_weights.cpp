@@ -2,9 +2,9 @@
 // libFuzzer target: a weights file (safetensors header and data) as the loader
 // sees it, then as a model. specden::Error is the expected refusal; anything
 // else escaping, or a sanitizer report, is a bug.
-#include "core/error.h"
-#include "core/model.h"
-#include "core/weights.h"
+#include "core/util/error.h"
+#include "core/networks/model.h"
+#include "core/networks/weights.h"
 
 #include <cstddef>
 #include <cstdint>

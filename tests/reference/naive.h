@@ -3,9 +3,9 @@
 // written to be checked by reading.
 #pragma once
 
-#include "core/conv.h"
-#include "core/unet.h"
-#include "core/weights.h"
+#include "core/engine/conv.h"
+#include "core/networks/unet.h"
+#include "core/networks/weights.h"
 
 #include <vector>
 
