@@ -76,6 +76,7 @@ set(SPECDEN_SOURCE_MODELS_DIR ${CMAKE_CURRENT_SOURCE_DIR}/models)
 
 add_subdirectory(core)
 add_subdirectory(ocio)
+add_subdirectory(plugin/pipeline)
 add_subdirectory(plugin)
 if(SPECDEN_BUILD_PYTHON)
   add_subdirectory(plugin/python)
@@ -84,7 +85,7 @@ endif()
 # find_package(specden) for downstream projects: the three static libraries (the
 # public one needs the other two at link time), the public header and the config.
 include(CMakePackageConfigHelpers)
-install(TARGETS specden specden_core specden_ocio EXPORT specdenTargets
+install(TARGETS specden specden_pipeline specden_core specden_ocio EXPORT specdenTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY plugin/include/specden DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

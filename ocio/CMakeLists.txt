@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
-# specden_ocio: colour transforms through OpenColorIO, the YUV merge and the
-# three-step pipeline (which also drives the core engine).
-add_library(specden_ocio STATIC color_config.cpp merge.cpp pipeline.cpp yuv.cpp)
+# specden_ocio: colour alone: transforms through OpenColorIO, the YUV transform and
+# the YUV merge. The networks are run by plugin/pipeline.
+add_library(specden_ocio STATIC color_config.cpp merge.cpp yuv.cpp)
 target_compile_features(specden_ocio PUBLIC cxx_std_17)
 target_include_directories(specden_ocio PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(specden_ocio PUBLIC specden_core PRIVATE OpenColorIO::OpenColorIO)

@@ -6,7 +6,7 @@ target_compile_features(specden PUBLIC cxx_std_17)
 target_include_directories(specden
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(specden PUBLIC OpenImageIO::OpenImageIO PRIVATE specden_core specden_ocio)
+target_link_libraries(specden PUBLIC OpenImageIO::OpenImageIO PRIVATE specden_pipeline specden_core specden_ocio)
 set_target_properties(specden PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME specden)
 target_compile_definitions(specden PRIVATE
   SPECDEN_INSTALL_MODELS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/specden/models"
@@ -16,12 +16,12 @@ target_compile_options(specden PRIVATE -Wall -Wextra)
 add_executable(specden_cli cli/main.cpp cli/chain.cpp cli/frames.cpp cli/eval_command.cpp)
 set_target_properties(specden_cli PROPERTIES OUTPUT_NAME specden)
 target_include_directories(specden_cli PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(specden_cli PRIVATE specden specden_ocio specden_core OpenImageIO::OpenImageIO)
+target_link_libraries(specden_cli PRIVATE specden specden_pipeline specden_ocio specden_core OpenImageIO::OpenImageIO)
 target_compile_options(specden_cli PRIVATE -Wall -Wextra)
 
 add_executable(specden-train cli/train_main.cpp)
 target_include_directories(specden-train PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(specden-train PRIVATE specden specden_ocio specden_core OpenImageIO::OpenImageIO)
+target_link_libraries(specden-train PRIVATE specden specden_pipeline specden_ocio specden_core OpenImageIO::OpenImageIO)
 target_compile_options(specden-train PRIVATE -Wall -Wextra)
 if(SPECDEN_WITH_MPI)
   # Data-parallel training: mpirun -np N specden-train ... (only the trainer uses MPI).

@@ -3,7 +3,7 @@
 // channels, against the reference. Metric definitions are in core/metrics.h.
 #pragma once
 
-#include "ocio/pipeline.h"
+#include "plugin/pipeline/pipeline.h"
 #include "specden/denoise.h"
 
 #include <OpenImageIO/imagebuf.h>

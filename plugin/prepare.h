@@ -4,7 +4,7 @@
 #pragma once
 
 #include "core/networks/unet_filter.h"
-#include "ocio/pipeline.h"
+#include "plugin/pipeline/pipeline.h"
 #include "specden/denoise.h"
 
 #include <OpenImageIO/imagebuf.h>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Colour transforms, the YUV merge and the pipeline's modes.
 #include "core/util/error.h"
-#include "ocio/pipeline.h"
+#include "plugin/pipeline/pipeline.h"
 #include "test_util.h"
 
 #include <doctest/doctest.h>

@@ -7,7 +7,7 @@ set(SPECDEN_FUZZ_SECONDS 30 CACHE STRING "Time limit of each fuzz target under c
 function(specden_fuzz_target name)
   add_executable(fuzz_${name} fuzz_${name}.cpp ${ARGN})
   target_include_directories(fuzz_${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(fuzz_${name} PRIVATE specden specden_ocio specden_core OpenImageIO::OpenImageIO)
+  target_link_libraries(fuzz_${name} PRIVATE specden specden_pipeline specden_ocio specden_core OpenImageIO::OpenImageIO)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
   target_compile_definitions(fuzz_${name} PRIVATE
     SPECDEN_SHIPPED_OCIO="${PROJECT_SOURCE_DIR}/ocio/config/specden.ocio")

@@ -7,7 +7,7 @@
 #include "core/util/error.h"
 #include "core/engine/transfer.h"
 #include "ocio/color_config.h"
-#include "ocio/pipeline.h"
+#include "plugin/pipeline/pipeline.h"
 #include "ocio/yuv.h"
 
 #include <OpenImageIO/strutil.h>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "pipeline.h"
+#include "plugin/pipeline/pipeline.h"
 
 #include "core/util/error.h"
 
