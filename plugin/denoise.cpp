@@ -43,8 +43,8 @@ std::string shipped_model_path(const std::string& name)
 
 struct Denoiser::Impl {
     Options opt;
-    ocio::Mode mode = ocio::Mode::Merged;
-    std::unique_ptr<ocio::Pipeline> pipeline;
+    pipeline::Mode mode = pipeline::Mode::Merged;
+    std::unique_ptr<pipeline::Pipeline> pipeline;
     core::Features required, wanted;  // what every loaded network needs; what some model reads
     std::string error;
     std::mutex running;  // one run at a time: the networks' arenas are reused
@@ -54,7 +54,7 @@ Denoiser::Denoiser(const Options& opt) : m_impl(std::make_unique<Impl>())
 {
     m_impl->opt = opt;
     try {
-        m_impl->mode = ocio::parse_mode(opt.mode);
+        m_impl->mode = pipeline::parse_mode(opt.mode);
         m_impl->pipeline = load_pipeline(opt, networks_for(opt.mode));
         m_impl->required = m_impl->pipeline->required_features();
         m_impl->wanted = m_impl->pipeline->wanted_features();
@@ -101,16 +101,16 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         return false;
     }
     try {
-        const ocio::Mode mode = m_impl->mode;
+        const pipeline::Mode mode = m_impl->mode;
         using clock = std::chrono::steady_clock;
         auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
         auto t = clock::now();
-        Prepared p = prepare_denoise(color, aux, m_impl->required, roi, mode == ocio::Mode::ExternalLuma,
+        Prepared p = prepare_denoise(color, aux, m_impl->required, roi, mode == pipeline::Mode::ExternalLuma,
                                      m_impl->wanted);
         const int w = p.roi.width(), h = p.roi.height();
         std::vector<float> out(size_t(w) * h * 3);
         const double input_seconds = since(t);
-        ocio::PipelineReport r = m_impl->pipeline->run(
+        pipeline::PipelineReport r = m_impl->pipeline->run(
             mode, p.images(), core::ImageView::packed(out.data(), w, h, 3), p.luma_view(), nthreads, progress);
         t = clock::now();
         // dst == color (as ImageBufAlgo allows): RGB is replaced in place, sparing a
@@ -131,15 +131,14 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         if (report) {
             auto& stages = report->stage_seconds;
             stages = {{"input", input_seconds}};
-            for (const auto& [name, f] : {std::pair{"srd", &r.srd}, std::pair{"mc", &r.mc},
-                                          std::pair{"single", &r.single}, std::pair{"fast", &r.fast}})
-                if (*f) {
-                    stages.emplace_back(name, (*f)->run_seconds);
-                    stages.emplace_back(std::string(name) + " build", (*f)->build_seconds);
+            for (const pipeline::RoleInfo& role : pipeline::roles())
+                if (const auto& f = r[role.role]) {
+                    stages.emplace_back(role.name, f->run_seconds);
+                    stages.emplace_back(std::string(role.name) + " build", f->build_seconds);
                 }
             if (r.merge_seconds > 0) stages.emplace_back("merge", r.merge_seconds);
             stages.emplace_back("output", output_seconds);
-            std::string s = std::string("mode ") + ocio::name_of(mode);
+            std::string s = std::string("mode ") + pipeline::name_of(mode);
             for (const std::string& c : p.chosen)
                 s += "\n" + c;
             bool trained = true;
@@ -150,7 +149,8 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
             }
             s += "\n" + r.summary();
             // Every network reads the same colour, so count the inputs once.
-            const core::FilterReport& first = r.srd ? *r.srd : r.single ? *r.single : r.fast ? *r.fast : r.mc.value();
+            if (!r.first()) SPECDEN_ERROR("mode ", pipeline::name_of(mode), " ran no network");
+            const core::FilterReport& first = *r.first();
             s += non_finite_line("colour", first.color_non_finite) +
                  non_finite_line("albedo", first.albedo_non_finite) +
                  non_finite_line("normal", first.normal_non_finite) +

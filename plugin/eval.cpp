@@ -151,7 +151,7 @@ bool scene_selected(const std::string& folder, const std::string& scenes)
     return false;
 }
 
-std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& noisy,
+std::vector<MetricRow> evaluate(pipeline::Pipeline& pipeline, const OIIO::ImageBuf& noisy,
                                 const OIIO::ImageBuf& ref, const Aux& aux, int nthreads,
                                 const OIIO::ImageBuf* ref_b, EvalPictures* pictures)
 {
@@ -185,14 +185,14 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
     pipeline.run_networks(p.images(), ImageView::packed(srd.data(), w, h, 3),
                           ImageView::packed(mc.data(), w, h, 3), nthreads);
     std::vector<float> single;
-    if (pipeline.single()) {
+    if (pipeline.richest(pipeline::Role::AllInOne)) {
         single.resize(srd.size());
-        pipeline.run(ocio::Mode::Single, p.images(), ImageView::packed(single.data(), w, h, 3), {}, nthreads);
+        pipeline.run(pipeline::Mode::Single, p.images(), ImageView::packed(single.data(), w, h, 3), {}, nthreads);
     }
     // The default network's models for renders with fewer AOVs, each on the input
     // cut down to what it takes: the cost of a missing AOV, row by row.
     std::vector<std::pair<std::string, std::vector<float>>> reduced;
-    const auto& single_models = pipeline.single_models().filters();
+    const auto& single_models = pipeline.models(pipeline::Role::AllInOne).filters();
     for (size_t i = 1; i < single_models.size(); ++i) {
         const core::Features f = single_models[i]->model().images_needed();
         core::InputImages cut = p.images();
@@ -201,14 +201,14 @@ std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& 
         if (!f.depth) cut.depth = {};
         if (!f.variance) cut.variance = {};
         std::vector<float> out(srd.size());
-        pipeline.run(ocio::Mode::Single, cut, ImageView::packed(out.data(), w, h, 3), {}, nthreads);
+        pipeline.run(pipeline::Mode::Single, cut, ImageView::packed(out.data(), w, h, 3), {}, nthreads);
         const std::string aovs = OIIO::Strutil::replace(core::aov_list(f), ", ", " + ", true);
         reduced.emplace_back("all-in-one, colour" + (aovs.empty() ? std::string(" only") : " + " + aovs), std::move(out));
     }
     std::vector<float> fast;
-    if (pipeline.fast()) {
+    if (pipeline.richest(pipeline::Role::Preview)) {
         fast.resize(srd.size());
-        pipeline.run(ocio::Mode::Fast, p.images(), ImageView::packed(fast.data(), w, h, 3), {}, nthreads);
+        pipeline.run(pipeline::Mode::Fast, p.images(), ImageView::packed(fast.data(), w, h, 3), {}, nthreads);
     }
 
     std::vector<float>& gt = r.color;

@@ -68,7 +68,7 @@ struct EvalPictures {
 /// on `noisy` and measures every row against `ref`; with `ref_b`, an independent
 /// second reference of the same spp, each row's `truth` too. Only the colour of the
 /// references is read. With `pictures`, the images measured are kept there.
-std::vector<MetricRow> evaluate(ocio::Pipeline& pipeline, const OIIO::ImageBuf& noisy,
+std::vector<MetricRow> evaluate(pipeline::Pipeline& pipeline, const OIIO::ImageBuf& noisy,
                                 const OIIO::ImageBuf& ref, const Aux& aux = {}, int nthreads = 0,
                                 const OIIO::ImageBuf* ref_b = nullptr, EvalPictures* pictures = nullptr);
 

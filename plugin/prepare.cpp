@@ -93,10 +93,6 @@ std::vector<int> find_in_parts(const OIIO::ImageBuf& color, AovKind kind, const 
     return {};
 }
 
-/// The default network (models/aio) for renders without some AOVs, by the
-/// features they take; loaded beside aio, each frame runs the richest that fits.
-constexpr const char* single_feature_set_models[] = {"aio_color_albedo_normal", "aio_color_albedo", "aio_color"};
-
 core::Model load_model(const std::string& path, const char* shipped)
 {
     return core::Model::load(path.empty() ? shipped_model_path(shipped) : path);
@@ -313,11 +309,29 @@ void refill_with_rgb(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Pre
 
 NetworksWanted networks_for(const std::string& mode)
 {
-    const ocio::Mode m = ocio::parse_mode(mode);
-    return {ocio::needs_srd(m), ocio::needs_mc(m), ocio::needs_single(m), ocio::needs_fast(m)};
+    const pipeline::Mode m = pipeline::parse_mode(mode);
+    NetworksWanted wanted;
+    for (const pipeline::RoleInfo& role : pipeline::roles()) wanted[role.role] = pipeline::needs(m, role.role);
+    return wanted;
 }
 
-std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, NetworksWanted wanted)
+namespace {
+
+/// The weights file the options name for a role (empty: the shipped ones).
+const std::string& named_model(const Options& opt, pipeline::Role role)
+{
+    switch (role) {
+    case pipeline::Role::Colour: return opt.model;
+    case pipeline::Role::Luminance: return opt.mc_model;
+    case pipeline::Role::AllInOne: return opt.single_model;
+    case pipeline::Role::Preview: return opt.fast_model;
+    }
+    SPECDEN_ERROR("role ", int(role), " has no model option");
+}
+
+}  // namespace
+
+std::unique_ptr<pipeline::Pipeline> load_pipeline(const Options& opt, NetworksWanted wanted)
 {
     if (opt.max_memory_mb <= 0)
         SPECDEN_ERROR("maxmem ", opt.max_memory_mb, " MiB: expected a positive size");
@@ -325,7 +339,7 @@ std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, NetworksWanted
         SPECDEN_ERROR("tile ", opt.tile, ": expected a positive size or 0 for automatic");
     if (!(opt.exposure >= 0) || !std::isfinite(opt.exposure))
         SPECDEN_ERROR("exposure ", opt.exposure, ": expected a positive number or 0 for automatic");
-    ocio::PipelineOptions po;
+    pipeline::PipelineOptions po;
     po.filter.precision = core::parse_precision(opt.precision);
     po.filter.exposure = opt.exposure;
     po.filter.max_memory_bytes = size_t(opt.max_memory_mb) << 20;
@@ -334,34 +348,36 @@ std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, NetworksWanted
     po.ocio_config = opt.ocio_config;
     po.working_space = opt.working_space;
     po.yuv_space = opt.yuv_space;
-    // Default: symmetric everywhere but in the preview network, whose point is speed.
-    po.symmetric = opt.symmetric != 0;
-    po.symmetric_fast = opt.symmetric > 0;
+    // Symmetric by default everywhere but where the role's row says otherwise (the
+    // preview, whose point is speed); symmetric=0 / 1 sets every role.
+    for (const pipeline::RoleInfo& role : pipeline::roles())
+        po.roles[role.role].symmetric = opt.symmetric < 0 ? role.symmetric_by_default : opt.symmetric > 0;
     po.anchor_colour = opt.anchor != 0;
-    ocio::PipelineModels models;
-    if (wanted.srd) {
-        models.srd.push_back(load_model(opt.model, "srd"));
-        // The variance model: named, or the shipped one where the plain one is too.
+    pipeline::PipelineModels models;
+    for (const pipeline::RoleInfo& role : pipeline::roles()) {
+        if (!wanted[role.role]) continue;
+        std::vector<core::Model>& set = models[role.role];
+        const std::string& named = named_model(opt, role.role);
+        set.push_back(load_model(named, role.shipped));
+        // With the shipped weights come the role's shipped weights for renders with fewer AOVs.
+        if (named.empty())
+            for (const char* name : role.shipped_feature_sets)
+                if (name && std::ifstream(shipped_model_path(name))) set.push_back(load_model({}, name));
+    }
+    if (wanted[pipeline::Role::Colour]) {
+        // SRd's variance model: named, or the shipped one where the plain one is too.
+        std::vector<core::Model>& srd = models[pipeline::Role::Colour];
         std::string variance = opt.variance_model;
         if (variance.empty() && opt.model.empty() && std::ifstream(shipped_model_path("srd_var")))
             variance = shipped_model_path("srd_var");
         if (!variance.empty() && variance != "none") {
-            models.srd.push_back(core::Model::load(variance));
-            if (!models.srd.back().features().variance)
+            srd.push_back(core::Model::load(variance));
+            if (!srd.back().features().variance)
                 SPECDEN_ERROR(variance, ": the variance model does not take variance (features ",
-                              models.srd.back().features().to_string(), ")");
+                              srd.back().features().to_string(), ")");
         }
     }
-    if (wanted.mc) models.mc.push_back(load_model(opt.mc_model, "mc"));
-    if (wanted.single) {
-        models.single.push_back(load_model(opt.single_model, "aio"));
-        // With the shipped default come its networks for renders with fewer AOVs.
-        if (opt.single_model.empty())
-            for (const char* name : single_feature_set_models)
-                if (std::ifstream(shipped_model_path(name))) models.single.push_back(load_model({}, name));
-    }
-    if (wanted.fast) models.fast.push_back(load_model(opt.fast_model, "fast"));
-    return std::make_unique<ocio::Pipeline>(std::move(models), po);
+    return std::make_unique<pipeline::Pipeline>(std::move(models), po);
 }
 
 }  // namespace specden

@@ -69,13 +69,11 @@ bool can_refill(const OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Pr
 void refill_with_rgb(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Prepared& p,
                      const std::vector<float>& rgb);
 
-/// Which networks a pipeline loads.
-struct NetworksWanted {
-    bool srd = false, mc = false, single = false, fast = false;
-};
+/// Which networks a pipeline loads, by role (colour, luminance, all-in-one, preview).
+using NetworksWanted = pipeline::PerRole<bool>;
 NetworksWanted networks_for(const std::string& mode);
 
 /// The pipeline for `opt`, with the networks `wanted`.
-std::unique_ptr<ocio::Pipeline> load_pipeline(const Options& opt, NetworksWanted wanted);
+std::unique_ptr<pipeline::Pipeline> load_pipeline(const Options& opt, NetworksWanted wanted);
 
 }  // namespace specden

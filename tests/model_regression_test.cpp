@@ -15,9 +15,9 @@ TEST_CASE("models: the shipped models beat the noisy input by the stated margins
     Options opt;
     opt.precision = "fp32";  // figures independent of the CPU's bf16 support
     auto pipeline = load_pipeline(opt, {true, true, true});
-    REQUIRE(pipeline->srd()->model().trained());
-    REQUIRE(pipeline->mc()->model().trained());
-    REQUIRE(pipeline->single()->model().trained());
+    REQUIRE(pipeline->richest(pipeline::Role::Colour)->model().trained());
+    REQUIRE(pipeline->richest(pipeline::Role::Luminance)->model().trained());
+    REQUIRE(pipeline->richest(pipeline::Role::AllInOne)->model().trained());
     const std::string dir = SPECDEN_TEST_DATA;
     const std::vector<MetricRow> rows = evaluate(*pipeline, OIIO::ImageBuf(dir + "/glass64_spp0016.exr"),
                                                  OIIO::ImageBuf(dir + "/glass64_ref.exr"));
@@ -78,7 +78,7 @@ TEST_CASE("models: the default output keeps the texture the albedo shows, better
     Options opt;
     opt.precision = "fp32";
     auto pipeline = load_pipeline(opt, {true, true, true});
-    REQUIRE(pipeline->single()->model().trained());
+    REQUIRE(pipeline->richest(pipeline::Role::AllInOne)->model().trained());
     const std::string dir = SPECDEN_TEST_DATA;
     const std::vector<MetricRow> rows = evaluate(*pipeline, OIIO::ImageBuf(dir + "/texture64_spp0016.exr"),
                                                  OIIO::ImageBuf(dir + "/texture64_ref.exr"));
@@ -109,8 +109,8 @@ TEST_CASE("models: the fast preview denoises the textured grid and the glass cro
     Options opt;
     opt.precision = "fp32";
     auto pipeline = load_pipeline(opt, {true, true, false, true});  // eval runs SRd and MC too
-    REQUIRE(pipeline->fast());
-    REQUIRE(pipeline->fast()->model().trained());
+    REQUIRE(pipeline->richest(pipeline::Role::Preview));
+    REQUIRE(pipeline->richest(pipeline::Role::Preview)->model().trained());
     const std::string dir = SPECDEN_TEST_DATA;
     for (const std::string crop : {"texture64", "glass64"}) {
         CAPTURE(crop);
@@ -141,7 +141,7 @@ TEST_CASE("models: the default's models for fewer AOVs ship, and each denoises w
     Options opt;
     opt.precision = "fp32";
     auto pipeline = load_pipeline(opt, {true, true, true});
-    const auto& models = pipeline->single_models().filters();
+    const auto& models = pipeline->models(pipeline::Role::AllInOne).filters();
     REQUIRE(models.size() == 4);  // aio, and colour + albedo + normal, colour + albedo, colour only
     for (const auto& m : models) REQUIRE(m->model().trained());
     const std::string dir = SPECDEN_TEST_DATA;

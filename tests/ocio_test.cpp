@@ -171,7 +171,7 @@ TEST_CASE("ocio: a missing or invalid config, or an unknown colour space, is a c
     CHECK_THROWS_WITH_AS(ocio::YuvTransform(config, "lin_rec709", "yuv_rec601"),
                          doctest::Contains("unknown colour space \"yuv_rec601\" (config has lin_rec709"),
                          Error);
-    CHECK_THROWS_WITH_AS(ocio::parse_mode("blend"), doctest::Contains("unknown mode \"blend\""), Error);
+    CHECK_THROWS_WITH_AS(pipeline::parse_mode("blend"), doctest::Contains("unknown mode \"blend\""), Error);
 }
 
 TEST_CASE("pipeline: the colour anchor runs on SRd, on MC, whose luminance the merge takes, and on the preview")
@@ -193,22 +193,26 @@ TEST_CASE("pipeline: the colour anchor runs on SRd, on MC, whose luminance the m
     in.depth = ImageView::packed(depth.data(), w, h, 1);
     for (bool anchor : {true, false}) {
         CAPTURE(anchor);
-        ocio::PipelineOptions po;
+        pipeline::PipelineOptions po;
         po.filter.precision = core::Precision::FP32;
         po.anchor_colour = anchor;
-        ocio::Pipeline pipeline({{srd}, {mc}, {}, {fast}}, po);
-        const ocio::PipelineReport merged = pipeline.run(ocio::Mode::Merged, in, ImageView::packed(out.data(), w, h, 3));
-        REQUIRE(merged.srd.has_value());
-        REQUIRE(merged.mc.has_value());
+        pipeline::PipelineModels models;
+        models[pipeline::Role::Colour] = {srd};
+        models[pipeline::Role::Luminance] = {mc};
+        models[pipeline::Role::Preview] = {fast};
+        pipeline::Pipeline pipeline(std::move(models), po);
+        const pipeline::PipelineReport merged = pipeline.run(pipeline::Mode::Merged, in, ImageView::packed(out.data(), w, h, 3));
+        REQUIRE(merged[pipeline::Role::Colour].has_value());
+        REQUIRE(merged[pipeline::Role::Luminance].has_value());
         // -1: the anchor did not run; an untrained network's output is far from its
         // input, so where it runs it changes pixels.
-        CHECK((merged.srd->anchored_pixels > 0) == anchor);
-        CHECK((merged.mc->anchored_pixels > 0) == anchor);
-        const ocio::PipelineReport preview = pipeline.run(ocio::Mode::Fast, in, ImageView::packed(out.data(), w, h, 3));
-        REQUIRE(preview.fast.has_value());
+        CHECK((merged[pipeline::Role::Colour]->anchored_pixels > 0) == anchor);
+        CHECK((merged[pipeline::Role::Luminance]->anchored_pixels > 0) == anchor);
+        const pipeline::PipelineReport preview = pipeline.run(pipeline::Mode::Fast, in, ImageView::packed(out.data(), w, h, 3));
+        REQUIRE(preview[pipeline::Role::Preview].has_value());
         // The untrained preview's output is near black, which no gain can move: that the
         // anchor ran (0 or more pixels changed, not -1) is what is checked here.
-        CHECK((preview.fast->anchored_pixels >= 0) == anchor);
+        CHECK((preview[pipeline::Role::Preview]->anchored_pixels >= 0) == anchor);
     }
 }
 
@@ -221,12 +225,15 @@ TEST_CASE("pipeline: keep-luma keeps the input's Y - merged takes Y from MC and 
                                                    core::TransferKind::Linear, 1);
     const core::Model mc = core::Model::untrained(core::UNetDesc::balanced(), core::Features{},
                                                   core::TransferKind::Linear, 2);
-    ocio::PipelineOptions po;
+    pipeline::PipelineOptions po;
     po.filter.precision = core::Precision::FP32;
     // A linear space: the checks below are of which image each channel comes from,
     // and untrained outputs near Y = 0 would make a ratio space's round trip inexact.
     po.yuv_space = "yuv_bt709";
-    ocio::Pipeline pipeline({{srd}, {mc}, {}, {}}, po);
+    pipeline::PipelineModels models;
+    models[pipeline::Role::Colour] = {srd};
+    models[pipeline::Role::Luminance] = {mc};
+    pipeline::Pipeline pipeline(std::move(models), po);
     const int w = 24, h = 20;
     const size_t n = size_t(w) * h;
     std::vector<float> color = test::random_values(n * 3, 1, 0.f, 2.f), albedo(n * 3, 0.5f),
@@ -236,21 +243,21 @@ TEST_CASE("pipeline: keep-luma keeps the input's Y - merged takes Y from MC and 
     in.albedo = ImageView::packed(albedo.data(), w, h, 3);
     in.normal = ImageView::packed(normal.data(), w, h, 3);
     in.depth = ImageView::packed(depth.data(), w, h, 1);
-    auto run = [&](ocio::Mode mode, ocio::PipelineReport* r = nullptr) {
+    auto run = [&](pipeline::Mode mode, pipeline::PipelineReport* r = nullptr) {
         std::vector<float> out(n * 3);
-        ocio::PipelineReport rep = pipeline.run(mode, in, ImageView::packed(out.data(), w, h, 3));
+        pipeline::PipelineReport rep = pipeline.run(mode, in, ImageView::packed(out.data(), w, h, 3));
         if (r) *r = rep;
         return out;
     };
     const ocio::YuvTransform& t = pipeline.yuv();
-    std::vector<float> keep = to_yuv(t, run(ocio::Mode::KeepLuma), w, h);
+    std::vector<float> keep = to_yuv(t, run(pipeline::Mode::KeepLuma), w, h);
     std::vector<float> input = to_yuv(t, color, w, h);
-    std::vector<float> srd_yuv = to_yuv(t, run(ocio::Mode::SRd), w, h);
-    std::vector<float> mc_yuv = to_yuv(t, run(ocio::Mode::MC), w, h);
-    ocio::PipelineReport report;
-    std::vector<float> merged = to_yuv(t, run(ocio::Mode::Merged, &report), w, h);
-    CHECK(report.srd.has_value());  // each network ran, once
-    CHECK(report.mc.has_value());
+    std::vector<float> srd_yuv = to_yuv(t, run(pipeline::Mode::SRd), w, h);
+    std::vector<float> mc_yuv = to_yuv(t, run(pipeline::Mode::MC), w, h);
+    pipeline::PipelineReport report;
+    std::vector<float> merged = to_yuv(t, run(pipeline::Mode::Merged, &report), w, h);
+    CHECK(report[pipeline::Role::Colour].has_value());  // each network ran, once
+    CHECK(report[pipeline::Role::Luminance].has_value());
     // fp32 matrix round trips: error relative to the pixel's largest YUV magnitude.
     int bad = 0;
     for (size_t p = 0; p < n; ++p) {
@@ -267,6 +274,6 @@ TEST_CASE("pipeline: keep-luma keeps the input's Y - merged takes Y from MC and 
     }
     CHECK(bad == 0);
     std::vector<float> out(n * 3);
-    CHECK_THROWS_WITH_AS(pipeline.run(ocio::Mode::ExternalLuma, in, ImageView::packed(out.data(), w, h, 3)),
+    CHECK_THROWS_WITH_AS(pipeline.run(pipeline::Mode::ExternalLuma, in, ImageView::packed(out.data(), w, h, 3)),
                          doctest::Contains("needs a luminance image"), Error);
 }

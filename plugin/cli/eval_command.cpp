@@ -116,7 +116,7 @@ int run_eval(const std::vector<std::string>& args)
     std::optional<EvalReport> report;
     if (!ap["report"].get().empty()) report.emplace(ap["report"].get());
     // The report crops where the default output errs most.
-    const std::string crop_by = pipeline->single() ? "all-in-one" : "merged";
+    const std::string crop_by = pipeline->richest(pipeline::Role::AllInOne) ? "all-in-one" : "merged";
 
     // Groups by spp (and scene with --per-scene), in spp order.
     const bool per_scene = ap["per_scene"].get<int>() != 0;

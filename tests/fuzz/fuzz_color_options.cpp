@@ -51,7 +51,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
         } catch (const specden::Error&) {
         }
         try {
-            specden::ocio::parse_mode(f[2]);
+            specden::pipeline::parse_mode(f[2]);
         } catch (const specden::Error&) {
         }
         try {
