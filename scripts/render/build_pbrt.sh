@@ -3,18 +3,42 @@
 # (-DPBRT_BUILD_NATIVE_EXECUTABLE=OFF gives the same bits on any machine), with one change:
 # the albedo AOV is converted at the first hit's wavelengths (pbrt-albedo-first-hit.patch).
 #
-#   build_pbrt.sh SRC BUILD
+#   build_pbrt.sh [SRC [BUILD]]
 #
-# SRC is a pbrt-v4 checkout at commit 5f7a606 with its submodules:
+# SRC is a pbrt-v4 checkout at commit 5f7a606 with its submodules (default
+# $SPECDEN_DATA/pbrt/src; SPECDEN_DATA defaults to ~/.cache/specden, a cache that outlives a
+# checkout of specden):
 #   git clone --recursive https://github.com/mmp/pbrt-v4 SRC && git -C SRC checkout 5f7a606 &&
 #   git -C SRC submodule update --init --recursive
+# (pbrt-submodules.txt beside this script says which submodule commits our build used.)
+# BUILD defaults to $SPECDEN_DATA/pbrt/build. A stamp there (BUILD/specden-build.stamp: pbrt's
+# commit, the patch's sha256, the CMake flags, the binary's sha256) skips the build when all
+# of them match and the binary is there; delete it to force a rebuild.
 # Installs what it needs from Debian 12 when missing (as root, or with sudo where there is one):
 # cmake g++ make libopenexr-dev zlib1g-dev libx11-dev libxrandr-dev libxinerama-dev
 # libxcursor-dev libxi-dev libgl-dev (glfw is built even without the GUI).
 # Prints the path of the pbrt binary. check_pbrt_build.sh then proves it renders the dataset's bits.
 set -euo pipefail
-src=$1 build=$2
+data=${SPECDEN_DATA:-$HOME/.cache/specden}
+src=${1:-$data/pbrt/src} build=${2:-$data/pbrt/build}
 here=$(cd "$(dirname "$0")" && pwd)
+[ -d "$src/src/pbrt" ] || { echo "build_pbrt.sh: $src is not a pbrt-v4 checkout (see the comment at the top of $0)" >&2; exit 1; }
+
+# Git off: pbrt checks each submodule's commit, and mirrors that lack one need the nearest tag.
+# Wayland off: glfw would want wayland-scanner, and pbrt is run headless here. Testing off:
+# only pbrt itself is needed, not the tests of its submodules.
+flags=(-DCMAKE_BUILD_TYPE=Release -DPBRT_BUILD_NATIVE_EXECUTABLE=OFF -DCMAKE_CUDA_COMPILER=NOTFOUND
+       -DCMAKE_DISABLE_FIND_PACKAGE_Git=TRUE -DGLFW_BUILD_WAYLAND=OFF -DBUILD_TESTING=OFF)
+stamp=$build/specden-build.stamp
+want=$(printf 'pbrt %s\npatch %s\nflags %s\n' "$(git -C "$src" rev-parse HEAD)" \
+  "$(sha256sum < "$here/pbrt-albedo-first-hit.patch" | cut -d' ' -f1)" "${flags[*]}")
+if [ -x "$build/pbrt" ] && [ -f "$stamp" ] &&
+   [ "$(head -n 3 "$stamp")" = "$want" ] &&
+   [ "$(sed -n 's/^binary //p' "$stamp")" = "$(sha256sum < "$build/pbrt" | cut -d' ' -f1)" ]; then
+  echo "$build/pbrt"
+  exit 0
+fi
+rm -f "$stamp"
 
 pkgs=(cmake g++ make libopenexr-dev zlib1g-dev libx11-dev libxrandr-dev libxinerama-dev libxcursor-dev
       libxi-dev libgl-dev)
@@ -55,10 +79,9 @@ if [ ! -s "$util/bluenoise.cpp" ]; then
     > "$util/bluenoise.cpp"
 fi
 
-# Git off: pbrt checks each submodule's commit, and mirrors that lack one need the nearest tag.
-# Wayland off: glfw would want wayland-scanner, and pbrt is run headless here. Testing off:
-# only pbrt itself is needed, not the tests of its submodules.
-cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=Release -DPBRT_BUILD_NATIVE_EXECUTABLE=OFF \
-  -DCMAKE_CUDA_COMPILER=NOTFOUND -DCMAKE_DISABLE_FIND_PACKAGE_Git=TRUE -DGLFW_BUILD_WAYLAND=OFF -DBUILD_TESTING=OFF > "$build.cmake.log"
+mkdir -p "$build"
+cmake -S "$src" -B "$build" "${flags[@]}" > "$build.cmake.log"
 cmake --build "$build" -j"$(nproc)" --target pbrt_exe > "$build.build.log"
+printf '%s\nbinary %s\n' "$want" "$(sha256sum < "$build/pbrt" | cut -d' ' -f1)" > "$stamp.tmp"
+mv "$stamp.tmp" "$stamp"
 echo "$build/pbrt"
