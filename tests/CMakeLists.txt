@@ -93,6 +93,8 @@ if(Python3_FOUND)
                    ${SPECDEN_SOURCE_MODELS_DIR}/fast.safetensors ${SPECDEN_SOURCE_MODELS_DIR}/aio.safetensors)
   add_test(NAME "scenes: the textured scene generator is deterministic, writes its textures, refuses reserved seeds"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scene_generator_test.sh ${PROJECT_SOURCE_DIR} ${Python3_EXECUTABLE})
+  add_test(NAME "scenes: render_missing.sh renders what the manifest lists and the cache lacks, resumes after a kill, reports a corrupted file"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render_missing_test.sh ${PROJECT_SOURCE_DIR} ${Python3_EXECUTABLE})
 endif()
 add_test(NAME "scenes: render_realisations.sh names its files, passes spp and seed, resumes, and refuses the seeds of inputs, references and the reserved range"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render_realisations_test.sh ${PROJECT_SOURCE_DIR})
@@ -105,6 +107,9 @@ add_test(NAME "install: a downstream project builds with find_package(specden) a
                  ${CMAKE_CXX_COMPILER} "$<$<BOOL:${SPECDEN_SANITIZE}>:-fsanitize=address,undefined>")
 add_test(NAME "train: specden-train exports, fine-tunes with --init and records the budget"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_cli_test.sh $<TARGET_FILE:specden-train> ${CMAKE_CURRENT_SOURCE_DIR}/data)
+add_test(NAME "train: a recipe stopped half way and resumed ends with the weights of an uninterrupted run; shipped models agree with their recipes"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/recipe_test.sh $<TARGET_FILE:specden-train> ${CMAKE_CURRENT_SOURCE_DIR}/data
+                 ${PROJECT_SOURCE_DIR} ${Python3_EXECUTABLE})
 add_test(NAME "figures: the README's crops are what the shipped models make"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/figures_test.sh $<TARGET_FILE:specden_cli> ${PROJECT_SOURCE_DIR})
 add_test(NAME "command: unreadable inputs and unwritable folders fail clearly, as an unprivileged user"

@@ -1,0 +1,275 @@
+#!/usr/bin/env python3
+"""Runs a training recipe (models/recipes/NAME.json) to the end, resuming where it stopped.
+
+    scripts/train/reproduce.py NAME|FILE [--install] [--dry-run] [--stop-at STAGE:STEP]
+                                        [--train BIN] [--work DIR] [--threads N]
+
+Each stage is one specden-train run. Its output, checkpoint, log and stamp live in
+WORK/<recipe>/ (default $SPECDEN_DATA/train, $SPECDEN_DATA defaulting to
+~/.cache/specden), outside the work tree, so that a new checkout resumes them. A stage
+whose stamp (its options, its start's checksum, the data list's checksum and the
+trainer's version) matches and whose output exists is skipped; one with a matching
+checkpoint resumes from it (specden-train's resume is exact); anything else starts over.
+--install copies the stages that ship (a "ships" path) into the repository.
+
+Data roots in a recipe: "dataset:SUB" is $SPECDEN_DATASET/SUB (the pbrt-v4 dataset,
+default ../shared/dataset beside the repository), "cache:SUB" is $SPECDEN_DATA/renders/SUB
+(our own renders, scripts/render/render_missing.sh), "path:DIR" is DIR as given (tests).
+"""
+import argparse
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))
+# Recipe keys that are not specden-train options.
+STAGE_KEYS = {'name', 'init', 'ships', 'note', 'threads'}
+RECIPE_KEYS = {'name', 'description', 'role', 'data', 'defaults', 'stages', 'history'}
+DATA_KEYS = {'train', 'realisations', 'val_scenes', 'grey_scenes'}
+
+
+def fail(msg):
+    sys.exit(f'reproduce: {msg}')
+
+
+def data_home():
+    return os.environ.get('SPECDEN_DATA') or os.path.join(os.path.expanduser('~'), '.cache', 'specden')
+
+
+def resolve_root(spec):
+    kind, _, sub = spec.partition(':')
+    if kind == 'dataset':
+        base = os.environ.get('SPECDEN_DATASET') or os.path.join(REPO, '..', 'shared', 'dataset')
+        return os.path.normpath(os.path.join(base, sub))
+    if kind == 'cache':
+        return os.path.normpath(os.path.join(data_home(), 'renders', sub))
+    if kind == 'path':
+        return os.path.normpath(os.path.join(REPO, sub)) if not os.path.isabs(sub) else sub
+    fail(f'data root "{spec}": expected dataset:SUB, cache:SUB or path:DIR')
+
+
+def load_recipe(name_or_file, folder=None):
+    """A recipe by file, or by name in `folder` (the recipe that names it) or models/recipes."""
+    path = name_or_file if name_or_file.endswith('.json') else os.path.join(folder or os.path.join(REPO, 'models', 'recipes'),
+                                                                             name_or_file + '.json')
+    try:
+        with open(path, 'rb') as f:
+            raw = f.read()
+    except OSError as e:
+        fail(f'{path}: {e.strerror}')
+    try:
+        recipe = json.loads(raw)
+    except json.JSONDecodeError as e:
+        fail(f'{path}: not JSON ({e})')
+    check_recipe(recipe, path)
+    return recipe, path, hashlib.sha256(raw).hexdigest()
+
+
+def check_recipe(r, path):
+    for k in r:
+        if k not in RECIPE_KEYS:
+            fail(f'{path}: unknown key "{k}" (expected one of {", ".join(sorted(RECIPE_KEYS))})')
+    for k in ('name', 'data', 'stages'):
+        if k not in r:
+            fail(f'{path}: "{k}" is missing')
+    for k in r['data']:
+        if k not in DATA_KEYS:
+            fail(f'{path}: data: unknown key "{k}"')
+    if not r['data'].get('train'):
+        fail(f'{path}: data.train names no folder')
+    names = set()
+    for s in r['stages']:
+        if 'name' not in s or 'steps' not in s:
+            fail(f'{path}: every stage needs a "name" and "steps": {s}')
+        if s['name'] in names:
+            fail(f'{path}: two stages named "{s["name"]}"')
+        if s.get('init') and '/' not in s['init'] and s['init'] not in names:
+            fail(f'{path}: stage "{s["name"]}" starts from "{s["init"]}", which is not an earlier stage')
+        names.add(s['name'])
+
+
+def sha256_file(path, memo):
+    st = os.stat(path)
+    key = f'{path}\t{st.st_size}\t{st.st_mtime_ns}'
+    if key not in memo:
+        h = hashlib.sha256()
+        with open(path, 'rb') as f:
+            for block in iter(lambda: f.read(1 << 20), b''):
+                h.update(block)
+        memo[key] = h.hexdigest()
+    return memo[key]
+
+
+def data_files(recipe):
+    """(label, path) of every image the trainer may read, in a stable order."""
+    out = []
+    roots = [('train', s) for s in recipe['data']['train']] + [('realisations', s) for s in recipe['data'].get('realisations', [])]
+    for kind, spec in roots:
+        root = resolve_root(spec)
+        if not os.path.isdir(root):
+            fail(f'{spec}: {root} is not a folder (render it with scripts/render/render_missing.sh, '
+                 'or set SPECDEN_DATASET / SPECDEN_DATA)')
+        for scene in sorted(os.listdir(root)):
+            d = os.path.join(root, scene)
+            if not scene.startswith('scene_') or not os.path.isdir(d):
+                continue
+            for f in sorted(os.listdir(d)):
+                if f.endswith('.exr') and '.tmp' not in f:
+                    out.append((f'{spec}/{scene}/{f}', os.path.join(d, f)))
+    return out
+
+
+def data_checksum(recipe, memo):
+    files = data_files(recipe)
+    if not files:
+        fail('the recipe\'s data folders hold no scene')
+    lines = ''.join(f'{label} {sha256_file(p, memo)}\n' for label, p in files)
+    return hashlib.sha256(lines.encode()).hexdigest(), len(files)
+
+
+def stage_options(recipe, stage):
+    opts = {k: v for k, v in recipe.get('defaults', {}).items() if k not in STAGE_KEYS}
+    opts.update({k: v for k, v in stage.items() if k not in STAGE_KEYS})
+    return opts
+
+
+def command(train, recipe, stage, opts, out, ckpt, init_file, meta):
+    cmd = [train]
+    for spec in recipe['data']['train']:
+        cmd += ['--data', resolve_root(spec)]
+    for spec in recipe['data'].get('realisations', []):
+        cmd += ['--realisations', resolve_root(spec)]
+    if 'val_scenes' in recipe['data']:
+        cmd += ['--val-scenes', recipe['data']['val_scenes']]
+    if 'grey_scenes' in recipe['data']:
+        cmd += ['--grey-scenes', recipe['data']['grey_scenes']]
+    for k, v in opts.items():
+        flag = '--' + k.replace('_', '-')
+        if v is True:
+            cmd.append(flag)
+        elif v is not False and v is not None:
+            cmd += [flag, str(v)]
+    if init_file:
+        cmd += ['--init', init_file]
+    for k, v in meta.items():
+        cmd += ['--meta', f'{k}={v}']
+    cmd += ['--checkpoint', ckpt, '-o', out]
+    return cmd
+
+
+def trainer_version(train):
+    try:
+        return hashlib.sha256(open(shutil.which(train) or train, 'rb').read()).hexdigest()[:16]
+    except OSError:
+        fail(f'{train}: no such program (build specden first, or pass --train)')
+
+
+def run_recipe(a, name_or_file, until=None, depth=0, folder=None):
+    """Runs a recipe's stages (up to `until`), returning each stage's output file."""
+    if depth > 8:
+        fail(f'{name_or_file}: recipes start from each other in a cycle')
+    recipe, path, recipe_sha = load_recipe(name_or_file, folder)
+    work = os.path.join(a.work, recipe['name'])
+    os.makedirs(work, exist_ok=True)
+    memo_path = os.path.join(work, 'checksums.json')
+    memo = json.load(open(memo_path)) if os.path.exists(memo_path) else {}
+    data_sha, nfiles = data_checksum(recipe, memo)
+    with open(memo_path + '.tmp', 'w') as f:
+        json.dump(memo, f)
+    os.replace(memo_path + '.tmp', memo_path)
+    version = trainer_version(a.train)
+    print(f'reproduce: recipe {recipe["name"]} ({os.path.relpath(path, REPO)}, sha256 {recipe_sha[:12]}); '
+          f'data: {nfiles} images, list sha256 {data_sha[:12]}; work {work}', flush=True)
+    stop_stage, _, stop_step = a.stop_at.partition(':')
+
+    done = {}
+    for stage in recipe['stages']:
+        name = stage['name']
+        opts = stage_options(recipe, stage)
+        out = os.path.join(work, name + '.safetensors')
+        ckpt = os.path.join(work, name + '.ckpt')
+        init = stage.get('init')
+        if init and '/' in init:  # another recipe's stage: run that recipe up to it first
+            other, _, other_stage = init.partition('/')
+            outputs = run_recipe(a, other, other_stage, depth + 1, os.path.dirname(path))
+            if outputs is None:
+                return None
+            init_file = outputs[other_stage]
+        else:
+            init_file = done[init] if init else None
+        init_sha = sha256_file(init_file, memo) if init_file and os.path.exists(init_file) else '-'
+        meta = {'recipe': f'{recipe["name"]}/{name}', 'recipe_sha256': recipe_sha, 'data_sha256': data_sha}
+        # What the stage's result depends on. The trainer's build is recorded, not compared:
+        # a rebuilt binary trains the same way, and a finished stage stays finished.
+        stamp = {'options': opts, 'data': recipe['data'], 'init_sha256': init_sha, 'data_sha256': data_sha}
+        stamp_path = os.path.join(work, name + '.stamp')
+        try:
+            old = json.load(open(stamp_path))
+            old.pop('trainer', None)
+        except (OSError, ValueError):
+            old = None
+        same = old == stamp
+        done[name] = out
+        if same and os.path.exists(out):
+            print(f'reproduce: {recipe["name"]}/{name}: done, skipped', flush=True)
+        else:
+            cmd = command(a.train, recipe, stage, opts, out, ckpt, init_file, meta)
+            if same and os.path.exists(ckpt):
+                cmd += ['--resume', ckpt]
+                print(f'reproduce: {recipe["name"]}/{name}: resuming from {ckpt}', flush=True)
+            elif not a.dry_run:
+                for stale in (out, ckpt):
+                    if os.path.exists(stale):
+                        os.remove(stale)
+            if stop_stage == name:
+                cmd += ['--stop-at', stop_step]
+            print('reproduce: ' + ' '.join(cmd), flush=True)
+            if not a.dry_run:
+                with open(stamp_path + '.tmp', 'w') as f:
+                    json.dump(dict(stamp, trainer=version), f, sort_keys=True)
+                os.replace(stamp_path + '.tmp', stamp_path)
+                env = dict(os.environ)
+                threads = a.threads or stage.get('threads') or recipe.get('defaults', {}).get('threads')
+                if threads:
+                    env['OMP_NUM_THREADS'] = str(threads)
+                log_path = os.path.join(work, name + '.log')
+                with open(log_path, 'a') as log:
+                    rc = subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
+                if rc != 0:
+                    fail(f'{recipe["name"]}/{name}: specden-train failed (exit {rc}); see {log_path}')
+                if stop_stage == name:
+                    print(f'reproduce: stopped {name} at step {stop_step}; run again to resume', flush=True)
+                    return None
+        if name == until:
+            return done
+    if until:
+        fail(f'{recipe["name"]}: no stage "{until}"')
+    if depth == 0 and a.install and not a.dry_run:
+        for stage in recipe['stages']:
+            if stage.get('ships'):
+                dst = os.path.join(REPO, stage['ships'])
+                shutil.copyfile(done[stage['name']], dst + '.tmp')
+                os.replace(dst + '.tmp', dst)
+                print(f'reproduce: installed {stage["ships"]}', flush=True)
+    print(f'reproduce: recipe {recipe["name"]} complete', flush=True)
+    return done
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('recipe')
+    ap.add_argument('--install', action='store_true', help='copy the shipped stages into the repository')
+    ap.add_argument('--dry-run', action='store_true', help='print the commands and what would be skipped')
+    ap.add_argument('--stop-at', default='', help='STAGE:STEP: stop that stage there with a checkpoint (a job with a time limit)')
+    ap.add_argument('--train', default=os.path.join(REPO, 'build', 'plugin', 'specden-train'))
+    ap.add_argument('--work', default=os.path.join(data_home(), 'train'))
+    ap.add_argument('--threads', type=int, default=0, help="OpenMP threads (default: the recipe's, else all)")
+    a = ap.parse_args()
+    run_recipe(a, a.recipe)
+
+
+if __name__ == '__main__':
+    main()
