@@ -3,6 +3,7 @@
 #include "core/util/error.h"
 #include "core/util/json_fields.h"
 #include "core/image/metrics.h"
+#include "plugin/cli/eval_command.h"
 #include "plugin/eval.h"
 #include "plugin/prepare.h"
 #include "test_util.h"
@@ -87,6 +88,14 @@ TEST_CASE("eval: the reference against itself is exact - rows follow Table 1 - f
     const core::Json json = core::parse_json(format_eval(groups, "json"), "eval json");
     CHECK(json.at(0).at("rows").at(0).at("psnr") == "inf");
     CHECK_THROWS_WITH_AS(format_eval(groups, "xml"), doctest::Contains("unknown format \"xml\""), Error);
+}
+
+TEST_CASE("eval: --help is an answer, not an error")
+{
+    // It printed the help, then failed for want of --ref or --dataset.
+    int status = -1;
+    CHECK_NOTHROW(status = cli::run_eval({"--help"}));
+    CHECK(status == 0);
 }
 
 TEST_CASE("eval: an all-in-one network adds its row after the merge")

@@ -35,4 +35,8 @@ mv "$tmp/data/scene_2" "$tmp/own/scene_2"
 grep -q '1 training scenes .* 1 validation images' "$tmp/d.log" || fail "two --data folders: $(cat "$tmp/d.log")"
 header "$tmp/d.safetensors" | grep -q 'dataset data+own' || fail "d.safetensors: provenance lacks the folders"
 header "$tmp/d.safetensors" | grep -q '"train_loss":"mix + 0.5 detail L1"' || fail "d.safetensors: detail term not recorded"
+# --help is an answer, not an error.
+"$train" --help > "$tmp/help.txt" 2>&1 || fail "--help exited $?: $(cat "$tmp/help.txt")"
+grep -q -- '--data DIR' "$tmp/help.txt" || fail "--help printed no options"
+if grep -q 'specden-train: error' "$tmp/help.txt"; then fail "--help printed an error: $(cat "$tmp/help.txt")"; fi
 echo "train_cli_test: ok"

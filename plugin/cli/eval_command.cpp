@@ -62,6 +62,9 @@ int run_eval(const std::vector<std::string>& args)
     for (const auto& a : args) argv.push_back(a.c_str());
     if (ap.parse_args(int(argv.size()), argv.data()) < 0)
         SPECDEN_ERROR("eval: ", ap.geterror());
+    // With exit_on_error off, ArgParse prints --help and returns: the help is the whole answer.
+    for (const std::string& a : args)
+        if (a == "--help" || a == "-h") return 0;
 
     const std::string ref = ap["ref"].get();
     if (ref.empty() == datasets.empty())

@@ -143,6 +143,9 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("-o FILE").dest("output").help("Trained weights file to write").defaultval("");
     if (ap.parse_args(argc, argv) < 0)
         SPECDEN_ERROR(ap.geterror());
+    // With exit_on_error off, ArgParse prints --help and returns: the help is the whole answer.
+    for (int i = 1; i < argc; ++i)
+        if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") return 0;
     // A label must not change what the weights are, or hide what the run wrote: checked
     // before training, not after it.
     static const char* own_keys[] = {"format", "format_version", "network", "features", "transfer",
