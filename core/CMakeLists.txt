@@ -28,6 +28,7 @@ add_library(specden_core STATIC
   image/input_process.cpp
   image/metrics.cpp
   image/output_process.cpp
+  image/reprojection.cpp
   image/tiling.cpp
   util/atomic_file.cpp
   util/json_fields.cpp

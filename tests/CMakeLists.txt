@@ -25,6 +25,7 @@ add_executable(specden_tests
   ocio_test.cpp
   threads_test.cpp
   tiling_test.cpp
+  reprojection_test.cpp
   train_test.cpp
   ops_test.cpp
   transfer_test.cpp
