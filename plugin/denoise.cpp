@@ -3,6 +3,7 @@
 #include "specden/denoise.h"
 
 #include "plugin/prepare.h"
+#include "plugin/spectral_layout.h"
 #include "core/util/error.h"
 
 #include <OpenImageIO/imagebufalgo.h>
@@ -105,6 +106,8 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         using clock = std::chrono::steady_clock;
         auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
         auto t = clock::now();
+        // A spectral image's bands are read first: a malformed layout is an error before any work.
+        const SpectralLayout spectral = find_spectral_layout(color.spec());
         Prepared p = prepare_denoise(color, aux, m_impl->required, roi, mode == pipeline::Mode::ExternalLuma,
                                      m_impl->wanted);
         const int w = p.roi.width(), h = p.roi.height();
@@ -148,6 +151,9 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
                 trained &= f->model().trained();
             }
             s += "\n" + r.summary();
+            if (!spectral.empty())
+                s += "\nspectral: " + spectral.summary() +
+                     "; the bands are passed through as they came (RGB alone is denoised)";
             // Every network reads the same colour, so count the inputs once.
             if (!r.first()) SPECDEN_ERROR("mode ", pipeline::name_of(mode), " ran no network");
             const core::FilterReport& first = *r.first();

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
-// libFuzzer target: AOV and layer discovery on arbitrary channel names. The input
+// libFuzzer target: AOV, layer and spectral band discovery on arbitrary channel names. The input
 // is newline-separated channel names; the last line is also tried as an explicit
 // channel override (":albedoch=..."), as a user would type it.
 #include "core/util/error.h"
 #include "plugin/aov.h"
+#include "plugin/spectral_layout.h"
 
 #include <OpenImageIO/strutil.h>
 
@@ -40,6 +41,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
             __builtin_trap();  // a layer that was reported must hold colour
     try {
         specden::choose_layer(spec, override_names, "fuzz.exr");
+    } catch (const specden::Error&) {
+    }
+    // The spectral layout's bands: a malformed name is an Error, never a crash, and every
+    // band found is a channel of the image with a positive wavelength, in order.
+    try {
+        const specden::SpectralLayout layout = specden::find_spectral_layout(spec);
+        double last = 0;
+        for (const specden::SpectralBand& b : layout.bands) {
+            if (b.channel < 0 || b.channel >= spec.nchannels || !(b.wavelength_nm > last)) __builtin_trap();
+            last = b.wavelength_nm;
+        }
     } catch (const specden::Error&) {
     }
     return 0;
