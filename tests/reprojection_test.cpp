@@ -4,6 +4,7 @@
 #include "core/image/reprojection.h"
 #include "core/util/error.h"
 
+#include <OpenImageIO/imagebuf.h>
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -151,5 +152,32 @@ TEST_CASE("warp: a depth mismatch at the source (disocclusion) is untrusted, a m
     for (int p = 0; p < w * h; ++p) {
         CAPTURE(p);
         CHECK(trust[p] == (p == 1 * w + 2 ? 0.f : 1.f));
+    }
+}
+
+TEST_CASE("motion: Blender's Vector pass, on a render whose motion is known, reads as motion to the previous frame")
+{
+    // tests/blender/make_vector_fixture.py: a static plane under a camera that moved from
+    // (0, 0.3) to (0.5, 0) and moves on to (2.0, 1.0), 11.11 px a unit. Every point stood
+    // 5.56 px right and 3.33 px lower (image rows down) in the previous frame, and stands
+    // 16.67 px left and 11.11 px lower in the next.
+    OIIO::ImageBuf buf(std::string(SPECDEN_TEST_DATA) + "/blender_vector_40x30.exr");
+    REQUIRE(buf.read(0, 0, true, OIIO::TypeDesc::FLOAT));
+    const OIIO::ImageSpec& spec = buf.spec();
+    const int first = spec.channelindex("ViewLayer.Vector.X");
+    REQUIRE(first >= 0);
+    REQUIRE(spec.channelindex("ViewLayer.Vector.W") == first + 3);
+    const int w = spec.width, h = spec.height;
+    std::vector<float> vec(size_t(w) * h * 4), motion(size_t(w) * h * 2);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 4; ++c) vec[(size_t(y) * w + x) * 4 + c] = buf.getchannel(x, y, 0, first + c);
+    motion_from_blender_vector(ImageView::packed(vec.data(), w, h, 4), ImageView::packed(motion.data(), w, h, 2));
+    for (size_t p = 0; p < size_t(w) * h; ++p) {
+        REQUIRE(motion[p * 2] == doctest::Approx(5.5556).epsilon(1e-3));
+        REQUIRE(motion[p * 2 + 1] == doctest::Approx(3.3333).epsilon(1e-3));
+        // The next frame's pair, as this frame's position minus the next one's, y up.
+        REQUIRE(vec[p * 4 + 2] == doctest::Approx(16.6667).epsilon(1e-3));
+        REQUIRE(vec[p * 4 + 3] == doctest::Approx(11.1111).epsilon(1e-3));
     }
 }

@@ -147,6 +147,21 @@ void motion_from_cameras(const ImageView& depth, const CameraMatrices& current, 
     });
 }
 
+void motion_from_blender_vector(const ImageView& vector, const ImageView& motion)
+{
+    check_sizes(vector, motion, "the motion image");
+    if (vector.channels < 4 || motion.channels < 2)
+        SPECDEN_ERROR("Blender's Vector pass has 4 channels and a motion image 2, not ", vector.channels, " and ",
+                      motion.channels);
+    for (int y = 0; y < vector.height; ++y)
+        for (int x = 0; x < vector.width; ++x) {
+            const float* v = vector.at(x, y);
+            float* m = motion.at(x, y);
+            m[0] = v[0];
+            m[1] = -v[1];
+        }
+}
+
 void depth_in_previous(const ImageView& depth, const CameraMatrices& current, const CameraMatrices& previous,
                        const ImageView& previous_depth)
 {

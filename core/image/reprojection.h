@@ -11,6 +11,10 @@
 //   worldToNDC (row-major 4x4, column vectors). Its NDC has x in [0, 1] left to right and
 //   y in [0, 1] bottom to top (camera +y is up), so raster = (ndc.x * W, (1 - ndc.y) * H).
 //   P.Z is the camera-space z of the first hit (0 where nothing was hit).
+// - Blender's Vector pass (ViewLayer.Vector.X/Y/Z/W) holds, in pixels with +y up (Blender's
+//   image origin is the bottom-left corner): X, Y = the previous frame's position minus this
+//   one's; Z, W = this frame's position minus the next one's (measured on a render whose
+//   motion is known: tests/blender/make_vector_fixture.py).
 #pragma once
 
 #include "core/image/image_view.h"
@@ -31,6 +35,10 @@ struct CameraMatrices {
 /// specden::Error when a camera's matrices are not invertible or sizes differ.
 void motion_from_cameras(const ImageView& depth, const CameraMatrices& current, const CameraMatrices& previous,
                          const ImageView& motion);
+
+/// Motion to the previous frame (2 channels) from Blender's Vector pass (4 channels): X and
+/// -Y (image rows grow downwards). Throws specden::Error naming the sizes when they differ.
+void motion_from_blender_vector(const ImageView& vector, const ImageView& motion);
 
 /// The camera-space depth each pixel's point had in the previous frame (static geometry),
 /// for the disocclusion test; NaN where motion_from_cameras gives NaN.
