@@ -40,7 +40,7 @@ CameraMatrices pbrt_camera(double ex, double ey, double ez, double fov)
 
 }  // namespace
 
-TEST_CASE("motion: the same camera gives no motion; nothing hit gives none known")
+TEST_CASE("motion: the same camera gives no motion - nothing hit gives none known")
 {
     const int w = 32, h = 24;
     std::vector<float> depth(size_t(w) * h, 3.f), motion(size_t(w) * h * 2);

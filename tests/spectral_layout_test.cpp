@@ -47,7 +47,7 @@ TEST_CASE("spectral: a band's quantity is read in nm, whatever its prefix, expon
     }
 }
 
-TEST_CASE("spectral: S0 bands are found and ordered by wavelength; S1-S3 and T are left as they are")
+TEST_CASE("spectral: S0 bands are found and ordered by wavelength - S1-S3 and T are left as they are")
 {
     // EXR keeps channels by name, so "S0.1000..." comes before "S0.400...": order by wavelength.
     const OIIO::ImageBuf buf = image_with({"S0.1000,000nm", "S0.400,000nm", "S0.550nm", "S1.550nm", "T.550nm", "Albedo.R"});
