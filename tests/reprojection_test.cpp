@@ -62,7 +62,9 @@ TEST_CASE("motion: a camera moved right and up moves a plane left and down on sc
     // higher. A point at camera x, y was at x - d, y - e in the previous camera: on screen
     // s * d / z further left and s * e / z further down (image rows grow downwards), with
     // s = 1 / tan(fov / 2) over the shorter axis, in raster units H / 2 per screen unit.
-    for (auto [w, h] : {std::pair{32, 24}, std::pair{24, 32}, std::pair{16, 16}}) {
+    for (const auto& size : {std::pair{32, 24}, std::pair{24, 32}, std::pair{16, 16}}) {
+        // Plain locals, not structured bindings: CAPTURE's lambda cannot capture those (C++17).
+        const int w = size.first, h = size.second;
         CAPTURE(w);
         CAPTURE(h);
         const double z = 4, d = 0.1, e = 0.05, fov = 50;
