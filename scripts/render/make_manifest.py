@@ -28,6 +28,14 @@ DATASET_GEN = "dataset:gen_scenes.py"
 DATASET_TRAIN = [i for i in list(range(1000, 1040)) + list(range(2000, 2004)) + list(range(3000, 3004))
                  if not (1012 <= i <= 1015 or i in (3002, 3003))]
 REALISATIONS = [(16, 2), (16, 3), (16, 4), (64, 2)]  # spp, seed
+# Validation sequences (issue 33): 8 frames of a camera path at 192 pixels, each frame its own
+# sampler seeds, as a renderer's animated seed gives (the same seed every frame would make the
+# noise stick to the screen). Two references a frame, independent, for noise-corrected flicker;
+# 256 spp, as two of them cost one 512-spp reference.
+SEQUENCES = [(5100, "--res 192"), (5120, "--res 192 --moving")]  # gen seed (= first frame's id), options
+SEQ_FRAMES, SEQ_REF_SPP = 8, 256
+SEQ_SEEDS = {"spp0016.exr": (16, 100), "spp0064.exr": (64, 200), "ref.exr": (SEQ_REF_SPP, 7700),
+             "ref_b.exr": (SEQ_REF_SPP, 8700)}  # file: spp, seed base (+ frame)
 
 
 def renderer():
@@ -54,6 +62,16 @@ def rows(dataset):
                 out.append(row(set_, i, "ref_b.exr", "render", gen, i, opts, REF_SPP, REF_B_SEED))
         return out
 
+    def sequence_rows(set_, sequences):
+        out = []
+        # Every sequence's inputs first, its references last: the inputs are usable early.
+        for file, (spp, seed) in SEQ_SEEDS.items():
+            for first, opts in sequences:
+                for k in range(SEQ_FRAMES):
+                    frame_opts = opts + (" --frame %d" % k if k else "")
+                    out.append(row(set_, first + k, file, "render", OWN_GEN, first, frame_opts, spp, seed + 1 + k))
+        return out
+
     def real_rows(scene_from, ids):
         return [row("real", i, "spp%04d_seed%d.exr" % (spp, seed), "render", scene_from, "-", "-", spp, seed)
                 for i in ids for spp, seed in REALISATIONS]
@@ -78,6 +96,7 @@ def rows(dataset):
     out = []
     out += scene_rows("own_val", own_val, OWN_GEN, "-", ref_b=True)       # held out: validation
     out += scene_rows("own_train", own_train, OWN_GEN, "-")
+    out += sequence_rows("seq_val", SEQUENCES)
     out += real_rows("dataset:train", DATASET_TRAIN)
     out += real_rows("scene:own_train", own_train)
     out += real_rows("scene:textured", textured)
