@@ -29,6 +29,7 @@ add_library(specden_core STATIC
   image/metrics.cpp
   image/output_process.cpp
   image/reprojection.cpp
+  image/temporal_accumulation.cpp
   image/tiling.cpp
   util/atomic_file.cpp
   util/json_fields.cpp

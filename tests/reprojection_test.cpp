@@ -92,6 +92,12 @@ TEST_CASE("motion: a camera that moved forward sees the point deeper before, and
     motion_from_cameras(ImageView::packed(depth.data(), w, h, 1), now, before, ImageView::packed(motion.data(), w, h, 2));
     depth_in_previous(ImageView::packed(depth.data(), w, h, 1), now, before, ImageView::packed(prev_z.data(), w, h, 1));
     CHECK(prev_z[0] == doctest::Approx(2.5));
+    // Both in one pass: the same motion and depths.
+    std::vector<float> motion2(motion.size()), prev_z2(depth.size());
+    motion_from_cameras(ImageView::packed(depth.data(), w, h, 1), now, before, ImageView::packed(motion2.data(), w, h, 2),
+                        ImageView::packed(prev_z2.data(), w, h, 1));
+    CHECK(motion2 == motion);
+    CHECK(prev_z2 == prev_z);
     // Left of centre moved right (towards the centre) in the previous frame, right moved left.
     CHECK(motion[(8 * w + 0) * 2] > 0);
     CHECK(motion[(8 * w + 15) * 2] < 0);
@@ -140,6 +146,35 @@ TEST_CASE("warp: an integer move copies pixels, a half-pixel one averages two, o
     // The last column's source is half a pixel past the last centre: still on screen.
     CHECK(*tv.at(w - 1, 2) == 1.f);
     CHECK(ov.at(w - 1, 2)[0] == pv.at(w - 1, 2)[0]);
+}
+
+TEST_CASE("warp: Catmull-Rom copies an integer move, keeps a ramp exact at any fraction, never overshoots an edge")
+{
+    const int w = 12, h = 4;
+    std::vector<float> prev(size_t(w) * h), out(prev.size()), trust(prev.size()), motion(prev.size() * 2);
+    WarpOptions cr;
+    cr.filter = WarpFilter::CatmullRom;
+    const ImageView pv = ImageView::packed(prev.data(), w, h, 1), ov = ImageView::packed(out.data(), w, h, 1),
+                    tv = ImageView::packed(trust.data(), w, h, 1), mv = ImageView::packed(motion.data(), w, h, 2);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) *pv.at(x, y) = 0.5f + 0.25f * float(x);  // a ramp
+    for (size_t p = 0; p < trust.size(); ++p) motion[p * 2] = 1, motion[p * 2 + 1] = 0;
+    warp_previous(pv, mv, ov, tv, {}, {}, cr);
+    CHECK(*ov.at(4, 1) == *pv.at(5, 1));
+    for (size_t p = 0; p < trust.size(); ++p) motion[p * 2] = 0.3f;
+    warp_previous(pv, mv, ov, tv, {}, {}, cr);
+    CHECK(*ov.at(5, 2) == doctest::Approx(0.5f + 0.25f * 5.3f));  // bilinear gives the same on a ramp...
+    // ...but on a step, Catmull-Rom's lobes would overshoot: the result stays in the range
+    // of the four nearest pixels, and is sharper than bilinear next to the edge.
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) *pv.at(x, y) = x < 6 ? 0.f : 1.f;
+    warp_previous(pv, mv, ov, tv, {}, {}, cr);
+    for (int x = 0; x < w - 1; ++x) {
+        CAPTURE(x);
+        CHECK(*ov.at(x, 1) >= 0.f);
+        CHECK(*ov.at(x, 1) <= 1.f);
+    }
+    CHECK(*ov.at(5, 1) == doctest::Approx(0.3f).epsilon(0.2));
 }
 
 TEST_CASE("warp: a depth mismatch at the source (disocclusion) is untrusted, a match within the tolerance is kept")

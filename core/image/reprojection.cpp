@@ -3,6 +3,7 @@
 
 #include "core/util/error.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -136,14 +137,16 @@ void check_sizes(const ImageView& a, const ImageView& b, const char* what)
 }  // namespace
 
 void motion_from_cameras(const ImageView& depth, const CameraMatrices& current, const CameraMatrices& previous,
-                         const ImageView& motion)
+                         const ImageView& motion, const ImageView& previous_depth)
 {
     check_sizes(depth, motion, "the motion image");
     if (motion.channels < 2) SPECDEN_ERROR("the motion image needs 2 channels, not ", motion.channels);
-    reproject(depth, current, previous, [&](int x, int y, double rx, double ry, double) {
+    if (!previous_depth.empty()) check_sizes(depth, previous_depth, "the previous depth image");
+    reproject(depth, current, previous, [&](int x, int y, double rx, double ry, double z) {
         float* m = motion.at(x, y);
         m[0] = float(rx - (x + 0.5));
         m[1] = float(ry - (y + 0.5));
+        if (!previous_depth.empty()) *previous_depth.at(x, y) = float(z);
     });
 }
 
@@ -169,6 +172,20 @@ void depth_in_previous(const ImageView& depth, const CameraMatrices& current, co
     reproject(depth, current, previous,
               [&](int x, int y, double, double, double z) { *previous_depth.at(x, y) = float(z); });
 }
+
+namespace {
+
+/// Catmull-Rom weights of the taps at -1, 0, 1, 2 for a sample at fraction t of [0, 1].
+void catmull_rom_weights(float t, float w[4])
+{
+    const float t2 = t * t, t3 = t2 * t;
+    w[0] = 0.5f * (-t3 + 2 * t2 - t);
+    w[1] = 0.5f * (3 * t3 - 5 * t2 + 2);
+    w[2] = 0.5f * (-3 * t3 + 4 * t2 + t);
+    w[3] = 0.5f * (t3 - t2);
+}
+
+}  // namespace
 
 void warp_previous(const ImageView& previous, const ImageView& motion, const ImageView& out, const ImageView& trust,
                    const ImageView& previous_depth, const ImageView& expected_depth, const WarpOptions& options)
@@ -215,6 +232,11 @@ void warp_previous(const ImageView& previous, const ImageView& motion, const Ima
                     }
             }
             *trust.at(x, y) = ok ? 1.f : 0.f;
+            float wx[4], wy[4];
+            if (options.filter == WarpFilter::CatmullRom) {
+                catmull_rom_weights(fx, wx);
+                catmull_rom_weights(fy, wy);
+            }
             for (int c = 0; c < nc; ++c) {
                 if (!ok) {
                     o[c] = 0;
@@ -222,7 +244,19 @@ void warp_previous(const ImageView& previous, const ImageView& motion, const Ima
                 }
                 const float v00 = tap(x0, y0)[c], v10 = tap(x0 + 1, y0)[c];
                 const float v01 = tap(x0, y0 + 1)[c], v11 = tap(x0 + 1, y0 + 1)[c];
-                o[c] = (v00 * (1 - fx) + v10 * fx) * (1 - fy) + (v01 * (1 - fx) + v11 * fx) * fy;
+                if (options.filter == WarpFilter::Bilinear) {
+                    o[c] = (v00 * (1 - fx) + v10 * fx) * (1 - fy) + (v01 * (1 - fx) + v11 * fx) * fy;
+                    continue;
+                }
+                float v = 0;
+                for (int j = 0; j < 4; ++j) {
+                    float row = 0;
+                    for (int i = 0; i < 4; ++i) row += wx[i] * tap(x0 - 1 + i, y0 - 1 + j)[c];
+                    v += wy[j] * row;
+                }
+                const float lo = std::min(std::min(v00, v10), std::min(v01, v11));
+                const float hi = std::max(std::max(v00, v10), std::max(v01, v11));
+                o[c] = std::min(std::max(v, lo), hi);
             }
         }
 }

@@ -32,9 +32,10 @@ struct CameraMatrices {
 /// Motion (2 channels) of static geometry from this frame's depth (P.Z) and the two
 /// frames' cameras. Pixels where nothing was hit (depth 0 or not finite), or whose point
 /// lies behind the previous camera, get NaN: no motion is known there. Throws
-/// specden::Error when a camera's matrices are not invertible or sizes differ.
+/// specden::Error when a camera's matrices are not invertible or sizes differ. With
+/// `previous_depth` (1 channel) also depth_in_previous's result, in the same pass.
 void motion_from_cameras(const ImageView& depth, const CameraMatrices& current, const CameraMatrices& previous,
-                         const ImageView& motion);
+                         const ImageView& motion, const ImageView& previous_depth = {});
 
 /// Motion to the previous frame (2 channels) from Blender's Vector pass (4 channels): X and
 /// -Y (image rows grow downwards). Throws specden::Error naming the sizes when they differ.
@@ -45,15 +46,24 @@ void motion_from_blender_vector(const ImageView& vector, const ImageView& motion
 void depth_in_previous(const ImageView& depth, const CameraMatrices& current, const CameraMatrices& previous,
                        const ImageView& previous_depth);
 
+enum class WarpFilter {
+    Bilinear,
+    /// Catmull-Rom (4x4 taps): a history resampled every frame stays sharp, where bilinear
+    /// blurs it a little more each frame. Its lobes may overshoot: the result is clamped
+    /// to the four nearest pixels' range.
+    CatmullRom,
+};
+
 struct WarpOptions {
+    WarpFilter filter = WarpFilter::Bilinear;
     /// A warped pixel is untrusted where the previous frame's depth at its source differs
     /// from the depth its point should have there by more than this fraction: something
     /// else was in front (disocclusion) or the geometry moved.
     float depth_tolerance = 0.05f;
 };
 
-/// `out` (the channels of `previous`) = the previous frame sampled bilinearly at each
-/// pixel's source (current + motion); `trust` (1 channel) = 1 where the warp can be
+/// `out` (the channels of `previous`) = the previous frame sampled (options.filter) at
+/// each pixel's source (current + motion); `trust` (1 channel) = 1 where the warp can be
 /// trusted, 0 where it cannot: off screen, unknown motion (NaN), or, when
 /// `previous_depth` and `expected_depth` are given, a depth mismatch at any of the four
 /// source pixels. An untrusted pixel's `out` is 0.

@@ -1,0 +1,41 @@
+// SPDX-License-Identifier: Apache-2.0
+// Temporal accumulation of a denoised sequence: this frame's own result blended with the
+// previous frame's output warped to it, the history first clamped to what this frame's
+// neighbourhood allows. A denoiser's residual error changes from frame to frame (the
+// picture shimmers); an exponential average over frames removes most of that change, and
+// the clamp keeps a history that shows something else (a disocclusion the warp missed, a
+// moving object, a light switched on) from trailing into the frame.
+#pragma once
+
+#include "core/image/image_view.h"
+
+namespace specden::core {
+
+struct TemporalOptions {
+    /// Weight of this frame's own result where the history is trusted. 0.2 averages about
+    /// nine frames: the residual's frame-to-frame change falls to about a tenth.
+    float blend = 0.2f;
+    /// Half-width of the clamp box, per channel: `spread` times the standard deviation of
+    /// this frame's 3x3 neighbourhood, plus `tolerance` times its mean. The tolerance is
+    /// what lets a smooth region average at all: a denoised wall has almost no spread, and
+    /// a box of its spread alone would hold the history to this frame's error. Half the
+    /// spread keeps a moving shiny object (wide spread) from dragging its old look along.
+    float spread = 0.5f;
+    float tolerance = 0.1f;
+};
+
+struct TemporalStats {
+    long long pixels = 0;
+    long long followed = 0;  ///< pixels whose history was trusted and used
+    long long clamped = 0;   ///< of those, pixels whose history the box moved
+};
+
+/// out = current where `trust` is 0 or the history is not finite, else
+/// blend * current + (1 - blend) * clamp(history, box of current's 3x3 neighbourhood).
+/// `current`, `history` and `out` have the same channels; `trust` has one. `out` must not
+/// alias `current` (its neighbourhood is read). Per channel alike, so a grey frame and a
+/// grey history stay grey. Throws specden::Error naming the sizes when they differ.
+TemporalStats accumulate_temporal(const ImageView& current, const ImageView& history, const ImageView& trust,
+                                  const ImageView& out, const TemporalOptions& options = {});
+
+}  // namespace specden::core
