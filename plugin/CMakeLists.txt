@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # specden: the public library (ImageBufAlgo-style calls) and the specden command.
-add_library(specden STATIC aov.cpp denoise.cpp eval.cpp eval_report.cpp prepare.cpp spectral_layout.cpp train/dataset.cpp)
+add_library(specden STATIC aov.cpp denoise.cpp eval.cpp eval_report.cpp prepare.cpp spectral_layout.cpp temporal.cpp
+  train/dataset.cpp)
 add_library(specden::specden ALIAS specden)
 target_compile_features(specden PUBLIC cxx_std_17)
 target_include_directories(specden

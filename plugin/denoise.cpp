@@ -4,6 +4,7 @@
 
 #include "plugin/prepare.h"
 #include "plugin/spectral_layout.h"
+#include "plugin/temporal.h"
 #include "core/util/error.h"
 
 #include <OpenImageIO/imagebufalgo.h>
@@ -116,6 +117,12 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         pipeline::PipelineReport r = m_impl->pipeline->run(
             mode, p.images(), core::ImageView::packed(out.data(), w, h, 3), p.luma_view(), nthreads, progress);
         t = clock::now();
+        // A frame of a sequence: the previous output, warped here, evens out the change
+        // of the residual error from frame to frame.
+        const std::string temporal =
+            m_impl->opt.temporal ? apply_temporal(out, color, p, aux, m_impl->opt.layer) : std::string();
+        const double temporal_seconds = since(t);
+        t = clock::now();
         // dst == color (as ImageBufAlgo allows): RGB is replaced in place, sparing a
         // copy of every channel of the frame.
         const bool in_place = &dst == &color && can_write_in_place(dst, p, m_impl->opt.layer);
@@ -140,6 +147,7 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
                     stages.emplace_back(std::string(role.name) + " build", f->build_seconds);
                 }
             if (r.merge_seconds > 0) stages.emplace_back("merge", r.merge_seconds);
+            if (!temporal.empty()) stages.emplace_back("temporal", temporal_seconds);
             stages.emplace_back("output", output_seconds);
             std::string s = std::string("mode ") + pipeline::name_of(mode);
             for (const std::string& c : p.chosen)
@@ -151,6 +159,8 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
                 trained &= f->model().trained();
             }
             s += "\n" + r.summary();
+            if (!temporal.empty()) s += "\n" + temporal;
+            else if (aux.previous.initialized()) s += "\ntemporal: off (Options::temporal)";
             if (!spectral.empty())
                 s += "\nspectral: " + spectral.summary() +
                      "; the bands are passed through as they came (RGB alone is denoised)";

@@ -17,9 +17,6 @@ std::string image_name(const OIIO::ImageBuf& buf, const char* fallback)
     return buf.name().empty() ? std::string(fallback) : std::string(buf.name());
 }
 
-namespace {
-
-/// The channels `idx` of `buf` over `roi`, packed as floats in that order.
 std::vector<float> packed_channels(const OIIO::ImageBuf& buf, const std::vector<int>& idx,
                                    OIIO::ROI roi)
 {
@@ -57,6 +54,8 @@ void force_read(const OIIO::ImageBuf& buf, const std::string& name)
                                                               OIIO::TypeDesc::FLOAT))
         SPECDEN_ERROR(name, ": ", buf.geterror());
 }
+
+namespace {
 
 /// AOVs in the other parts of a multi-part EXR: a part may hold bare channels ("X")
 /// under a part name ("N"), matched as "<part>.<channel>", or the names renderers

@@ -17,6 +17,12 @@ namespace specden {
 /// The file name of a buffer, or `fallback`, for messages.
 std::string image_name(const OIIO::ImageBuf& buf, const char* fallback);
 
+/// The channels `idx` of `buf` over `roi`, packed as floats in that order.
+std::vector<float> packed_channels(const OIIO::ImageBuf& buf, const std::vector<int>& idx, OIIO::ROI roi);
+
+/// Reads `buf` into memory now, so that a truncated file fails here with `name`.
+void force_read(const OIIO::ImageBuf& buf, const std::string& name);
+
 /// Packed float inputs over the resolved ROI, and the colour channel indices.
 struct Prepared {
     OIIO::ROI roi;

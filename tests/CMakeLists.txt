@@ -26,6 +26,7 @@ add_executable(specden_tests
   threads_test.cpp
   tiling_test.cpp
   reprojection_test.cpp
+  temporal_test.cpp
   spectral_layout_test.cpp
   train_test.cpp
   ops_test.cpp

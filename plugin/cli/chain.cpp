@@ -8,6 +8,7 @@
 #include "specden/denoise.h"
 
 #include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/strutil.h>
 #include <OpenImageIO/sysutil.h>
 
@@ -74,6 +75,20 @@ struct Session {
     }
     bool progress_shown = false;
     std::string frame_label;  // "frame 12 (3/10)" while a sequence runs
+    // A sequence's temporal mode: frame N reads frame N-1's output from disk, as written,
+    // so that a job restarted at frame N gives the frames an uninterrupted run gives.
+    const Chain* chain = nullptr;
+    std::set<int> frames_in_run;
+    int first_frame = 0;
+    /// The last frame's result as its -o writes it (its pixel type, a lossless EXR), so
+    /// that the next frame reads the values a read of that file would give, without
+    /// reading the file just written.
+    struct Kept {
+        int frame = 0;
+        std::string path;
+        OIIO::ImageBuf image;
+    };
+    std::optional<Kept> kept;
     RunStats stats;
 };
 
@@ -88,6 +103,7 @@ struct State {
     int tile = 0;
     bool info = false, inplace = false;
     bool last_step = false;  // the step running is the frame's last
+    size_t step_index = 0;   // of the step running, in the chain
 };
 
 struct Command {
@@ -230,6 +246,47 @@ void write_image(State& s, const std::vector<std::string>& args, const Modifiers
     write(img);
 }
 
+std::vector<Step> steps_for_frame(const Chain& chain, int frame);
+
+/// In a sequence, the -o that writes `frame`'s result of the --denoise at `step`: the first
+/// -o after it (before another --denoise), if any.
+std::optional<Step> output_of(const Session& session, int frame, size_t step)
+{
+    const std::vector<Step> steps = steps_for_frame(*session.chain, frame);
+    for (size_t i = step + 1; i < steps.size(); ++i) {
+        if (steps[i].command == "--denoise") break;
+        if (steps[i].command == "-o") return steps[i];
+    }
+    return std::nullopt;
+}
+
+/// The frame before this one, when the frames follow each other: N-1 is in this run, or
+/// this is the run's first frame (a restarted job reads what the last one wrote).
+bool follows_previous(const Session& session)
+{
+    return session.frames_in_run.count(session.frame - 1) || session.frame == session.first_frame;
+}
+
+/// `result` as `out` (an -o step) writes it, where a read of that file gives exactly
+/// those values: an EXR in half or float, losslessly compressed. Nullopt otherwise.
+std::optional<OIIO::ImageBuf> as_written(const OIIO::ImageBuf& result, const Step& out, OIIO::TypeDesc format)
+{
+    const std::string ext = OIIO::Strutil::lower(fs::path(out.args[0]).extension().string());
+    if (ext != ".exr") return std::nullopt;
+    if (out.modifiers.count("datatype")) format = OIIO::TypeDesc(out.modifiers.at("datatype"));
+    if (format != OIIO::TypeDesc::HALF && format != OIIO::TypeDesc::FLOAT) return std::nullopt;
+    const std::string compression = OIIO::Strutil::lower(
+        out.modifiers.count("compression") ? out.modifiers.at("compression")
+                                           : std::string(result.spec().get_string_attribute("compression", "zip")));
+    // Lossy: b44 and dwa always, pxr24 for float.
+    const bool lossy = OIIO::Strutil::starts_with(compression, "b44") || OIIO::Strutil::starts_with(compression, "dwa") ||
+                       (OIIO::Strutil::starts_with(compression, "pxr24") && format == OIIO::TypeDesc::FLOAT);
+    if (lossy) return std::nullopt;
+    OIIO::ImageBuf kept;
+    if (!OIIO::ImageBufAlgo::copy(kept, result, format)) return std::nullopt;
+    return kept;
+}
+
 void denoise_command(State& s, const std::vector<std::string>&, const Modifiers& m)
 {
     OIIO::ImageBuf color = pop(s, "--denoise");
@@ -267,10 +324,39 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     if (m.count("maxmem"))
         opt.max_memory_mb = to_count("--denoise", "maxmem", m.at("maxmem"), 1, "1 MiB or more");
     if (m.count("tile")) opt.tile = to_count("--denoise", "tile", m.at("tile"), 0, "0 (auto) or more pixels");
+    if (m.count("motionch")) s.aux.motion_channels = m.at("motionch");
+    const bool temporal = m.count("temporal") ? to_switch("--denoise", "temporal", m.at("temporal")) : true;
+    // The key of the Denoiser below leaves temporal= out: it changes no network.
+    std::string temporal_note;
+    if (s.session->chain && s.session->chain->sequence) {
+        if (!temporal) {
+            temporal_note = "temporal: off (:temporal=0)";
+        } else if (const auto out = follows_previous(*s.session)
+                                        ? output_of(*s.session, s.session->frame - 1, s.step_index)
+                                        : std::nullopt) {
+            const std::string& path = out->args[0];
+            Session::Kept* kept = s.session->kept ? &*s.session->kept : nullptr;
+            if (kept && kept->frame == s.session->frame - 1 && kept->path == path) {
+                // What frame N-1's file holds, kept from this run: no read of it.
+                s.aux.previous = OIIO::ImageBuf(kept->image.spec(), kept->image.localpixels());
+            } else if (s.session->finish_write(), fs::is_regular_file(path)) {
+                // Read when the frame's motion is known (its header first): a frame without
+                // motion reads no pixels of it.
+                s.aux.previous = OIIO::ImageBuf(path);
+            } else {
+                temporal_note = "temporal: first frame: no output of frame " + std::to_string(s.session->frame - 1) +
+                                " (" + path + "); ran as a still";
+            }
+        } else {
+            temporal_note = "temporal: off: no -o after --denoise holds the previous frame's output, or the "
+                            "frames do not follow each other";
+        }
+    }
     // One Denoiser per distinct setting, kept for the following frames of a
     // sequence: the models are read and the networks built once per run.
     std::string key;
-    for (const auto& [k, v] : m) key += k + "=" + v + ":";
+    for (const auto& [k, v] : m)
+        if (k != "temporal" && k != "motionch") key += k + "=" + v + ":";
     key += std::to_string(s.max_memory_mb) + ":" + std::to_string(s.tile);
     Session& session = *s.session;
     std::unique_ptr<Denoiser>& denoiser = session.denoisers[key];
@@ -300,13 +386,22 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     }
     if (!ok)
         SPECDEN_ERROR("--denoise: ", out.geterror());
+    if (s.session->chain && s.session->chain->sequence) {
+        // The next frame's history, as this frame's -o will write it.
+        s.session->kept.reset();
+        if (temporal)
+            if (const auto o = output_of(*s.session, s.session->frame, s.step_index))
+                if (auto image = as_written(out, *o, file_format))
+                    s.session->kept = Session::Kept{s.session->frame, o->args[0], std::move(*image)};
+    }
     if (s.info) {
         // Where a frame's time goes: reading, loading the models, each stage of the run.
         std::string times = OIIO::Strutil::fmt::format("times: read {:.3f} s, model load {:.3f} s", s.read_seconds,
                                                        load_seconds);
         for (const auto& [stage, seconds] : report.stage_seconds)
             times += OIIO::Strutil::fmt::format(", {} {:.3f} s", stage, seconds);
-        std::printf("%s\n%s\n", report.summary.c_str(), times.c_str());
+        std::printf("%s\n%s%s%s\n", report.summary.c_str(), temporal_note.c_str(), temporal_note.empty() ? "" : "\n",
+                    times.c_str());
     } else if (report.non_finite > 0 || !report.model_trained) {
         // Say what was replaced or untrained even when quiet: nothing is silent.
         for (const auto& line : OIIO::Strutil::splits(report.summary, "\n"))
@@ -346,6 +441,8 @@ const std::vector<Command>& commands()
          [](State& s, const auto& a, const auto&) { s.aux.depth = read_image(s, a[0]); }},
         {"--variance", 1, "FILE", "Per-sample variance image for the next --denoise", true, {},
          [](State& s, const auto& a, const auto&) { s.aux.variance = read_image(s, a[0]); }},
+        {"--motion", 1, "FILE", "Motion image for the next --denoise in a sequence (see :motionch=)", true, {},
+         [](State& s, const auto& a, const auto&) { s.aux.motion = read_image(s, a[0]); }},
         {"--luma", 1, "FILE", "Luminance source for the next --denoise:mode=external-luma", true, {},
          [](State& s, const auto& a, const auto&) { s.aux.luma = read_image(s, a[0]); }},
         {"--denoise", 0, "", "Denoise the top image (AOVs found in it unless given)", false,
@@ -371,7 +468,9 @@ const std::vector<Command>& commands()
           {"spp", "N", "samplesPerPixel", "samples per pixel, which turn variance into the pixel's noise"},
           {"symmetric", "0|1", "1 (0 in mode fast)", "average the colour network over the rotations of R, G, B: a better colour estimate at 3x its cost (grey stays grey either way)"},
           {"anchor", "0|1", "1", "take the colour network's local mean colour and luminance back to the input's where they differ by more than its noise (mode fast: 0 is about 1.7x faster and paints colour)"},
-          {"varmodel", "path|none", "none (no variance model ships)", "SRd weights trained with the variance feature, used for renders that have variance"}},
+          {"varmodel", "path|none", "none (no variance model ships)", "SRd weights trained with the variance feature, used for renders that have variance"},
+          {"temporal", "0|1", "1 in a sequence", "blend frame N-1's output (read from its -o file), warped along the motion, into frame N: no shimmer from frame to frame"},
+          {"motionch", "names", "discovered", "motion channels: 2 (x,y to the previous frame, pixels, y down) or 4 (Blender's Vector.X,Y,Z,W)"}},
          denoise_command},
         {"-o", 1, "FILE", "Write the top image (temporary file, then rename)", true,
          {{"datatype", "type", "input's", "pixel type: half, float, ..."},
@@ -542,6 +641,7 @@ void run_steps(Session& session, const std::vector<Step>& steps)
     s.session = &session;
     for (const Step& step : steps) {
         s.last_step = &step == &steps.back();
+        s.step_index = size_t(&step - steps.data());
         if (step.command.empty())
             s.stack.push_back(read_image(s, step.args[0]));
         else
@@ -621,6 +721,9 @@ int run_sequence(const Chain& chain, Session& session)
         session.failed_writes.clear();
     };
     session.overlap_io = frames.size() > 1;
+    session.chain = &chain;
+    session.frames_in_run = std::set<int>(frames.begin(), frames.end());
+    session.first_frame = frames.front();
     for (size_t i = 0; i < frames.size(); ++i) {
         const int frame = frames[i];
         const std::vector<Step> steps = steps_for_frame(chain, frame);

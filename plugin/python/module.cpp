@@ -106,7 +106,9 @@ public:
 
     py::array_t<float> run(const py::array& color, const std::optional<py::array>& albedo,
                            const std::optional<py::array>& normal, const std::optional<py::array>& depth,
-                           const std::optional<py::array>& variance, int spp, const py::object& progress)
+                           const std::optional<py::array>& variance, int spp, const py::object& progress,
+                           const std::optional<py::array>& previous = std::nullopt,
+                           const std::optional<py::array>& motion = std::nullopt)
     {
         const Wrapped wrapped_color = wrap(color, "color", {3, 4}, -1, -1);
         const OIIO::ImageBuf& src = wrapped_color.image;
@@ -130,6 +132,24 @@ public:
         if (variance && spp <= 0)
             throw py::value_error("variance needs spp, the samples per pixel of the render");
         aux.samples_per_pixel = spp;
+        // A frame of a sequence: the previous frame's output and the motion to it.
+        if (previous && !motion)
+            throw py::value_error("previous needs motion: H x W x 2 (pixels towards where each point was in the "
+                                  "previous frame, y down; zeros for a camera that does not move) or H x W x 4 "
+                                  "(Blender's Vector pass)");
+        if (motion && !previous) throw py::value_error("motion is for a frame with its previous output: give previous");
+        if (previous) {
+            Wrapped p = wrap(*previous, "previous", {3, 4}, h, w);
+            keep.push_back(std::move(p.keep));
+            aux.previous = std::move(p.image);
+            Wrapped m = wrap(*motion, "motion", {2, 4}, h, w);
+            keep.push_back(std::move(m.keep));
+            aux.motion = std::move(m.image);
+            const bool vector = aux.motion.spec().nchannels == 4;
+            aux.motion.specmod().channelnames = vector ? std::vector<std::string>{"Vector.X", "Vector.Y", "Vector.Z", "Vector.W"}
+                                                       : std::vector<std::string>{"X", "Y"};
+            aux.motion_channels = vector ? "Vector.X,Vector.Y,Vector.Z,Vector.W" : "X,Y";
+        }
         std::string missing;
         for (const std::string& input : m_denoiser.required_inputs()) {
             const bool given = (input == "albedo" && albedo) || (input == "normal" && normal) ||
@@ -231,7 +251,11 @@ PYBIND11_MODULE(specden, m)
         .def("run", &PyDenoiser::run, py::arg("color"), py::arg("albedo") = py::none(),
              py::arg("normal") = py::none(), py::arg("depth") = py::none(), py::kw_only(),
              py::arg("variance") = py::none(), py::arg("spp") = 0, py::arg("progress") = py::none(),
-             "Denoises H x W x 3 (or x 4, alpha passed through) colour; returns a new float32 array.")
+             py::arg("previous") = py::none(), py::arg("motion") = py::none(),
+             "Denoises H x W x 3 (or x 4, alpha passed through) colour; returns a new float32 array.\n"
+             "A frame of a sequence: previous (the array run() returned for the frame before) and motion\n"
+             "(H x W x 2: pixels to where each point was in the previous frame, y down; or H x W x 4, Blender's\n"
+             "Vector pass) blend the previous output, warped, into this frame: no shimmer from frame to frame.")
         .def_property_readonly("inputs", &PyDenoiser::inputs,
                                "Auxiliary inputs some loaded model reads: 'albedo', 'normal', 'depth'. A frame "
                                "without some runs the model trained for what it has.")
@@ -244,19 +268,21 @@ PYBIND11_MODULE(specden, m)
            const std::optional<py::array>& depth, const std::optional<py::array>& variance, int spp,
            const std::string& mode, const std::string& precision, float exposure, int max_memory_mb,
            const std::optional<std::string>& model, const std::optional<std::string>& mc_model,
-           const std::optional<bool>& symmetric, const std::optional<bool>& anchor, const py::object& progress) {
+           const std::optional<bool>& symmetric, const std::optional<bool>& anchor, const py::object& progress,
+           const std::optional<py::array>& previous, const std::optional<py::array>& motion) {
             PyDenoiser d(options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric, anchor));
-            return d.run(color, albedo, normal, depth, variance, spp, progress);
+            return d.run(color, albedo, normal, depth, variance, spp, progress, previous, motion);
         },
         py::arg("color"), py::arg("albedo") = py::none(), py::arg("normal") = py::none(),
         py::arg("depth") = py::none(), py::kw_only(), py::arg("variance") = py::none(), py::arg("spp") = 0,
         py::arg("mode") = "single", py::arg("precision") = "auto",
         py::arg("exposure") = 0.f, py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(),
         py::arg("mc_model") = py::none(), py::arg("symmetric") = py::none(), py::arg("anchor") = py::none(),
-        py::arg("progress") = py::none(),
+        py::arg("progress") = py::none(), py::arg("previous") = py::none(), py::arg("motion") = py::none(),
         "Denoises colour (H x W x 3 or x 4; float16, float32 or float64; any strides) with optional albedo,\n"
         "normal (H x W x 3) and depth (H x W or H x W x 1); variance (H x W x 3, per sample, with spp) picks\n"
         "the model with the variance feature where one is installed. Returns a float32 array of colour's shape.\n"
         "symmetric and anchor (None: the mode's default) are the command's :symmetric= and :anchor=.\n"
-        "progress(network, done, total) is called after each tile; returning False cancels (specden.Cancelled).");
+        "progress(network, done, total) is called after each tile; returning False cancels (specden.Cancelled).\n"
+        "previous and motion: a frame of a sequence (see Denoiser.run).");
 }

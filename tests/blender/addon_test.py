@@ -118,7 +118,9 @@ prefs.mode = "single"
 s.view_layers[0].cycles.denoising_store_passes = True
 
 # An animation with "Denoise after render": each frame's file gets a denoised copy.
+check(not s.view_layers[0].use_pass_vector, "the scene starts without the Vector pass")
 s.specden.denoise_after_render = True
+check(s.view_layers[0].use_pass_vector, "turning Denoise after render on turns the Vector pass on")
 s.specden.animation_output = "BESIDE"
 s.frame_start, s.frame_end = 1, 2
 s.render.filepath = os.path.join(OUT, "anim_")
@@ -132,6 +134,10 @@ for f in (1, 2):
     check(gain >= MIN_GAIN_DB, f"frame {f}: the denoised file gains {gain:+.2f} dB")
     check(b["albedo"] is not None and np.array_equal(a["albedo"], b["albedo"]), f"frame {f}: the passes are kept")
 check(not any(n.startswith(".anim_") for n in os.listdir(OUT)), "no temporary files are left")
+# Frame 2 was denoised as a sequence: with frame 1's denoised file along the Vector pass.
+check(mod.temporal_frames == [2], f"the animation ran as a sequence: frames with the frame before {mod.temporal_frames}")
+check(passes.read_layer(os.path.join(OUT, "anim_0002.exr"), "ViewLayer")["motion"] is not None,
+      "the frames carry the Vector pass")
 
 # A still with "Denoise after render" goes into a new image.
 bpy.data.images.remove(bpy.data.images["Render Result (specden)"])

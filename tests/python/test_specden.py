@@ -236,3 +236,27 @@ def test_progress_reports_every_tile_and_false_cancels(inputs):
     with pytest.raises(KeyError, match="from the callback"):
         d.run(**inputs, progress=boom)
     np.testing.assert_array_equal(d.run(**inputs), specden.denoise(**inputs, precision="fp32"))
+
+
+def test_a_sequence_blends_the_previous_output_along_the_motion():
+    # Two frames of a pbrt camera path: the second, given the first's output as previous
+    # (with zero motion: arrays carry no camera), differs from a still and stays >= 0.
+    frames = [os.path.join(DATA, "pbrt_moving64_f%d.exr" % k) for k in (0, 1)]
+    colour = [channels(f, ["R", "G", "B"]) for f in frames]
+    d = specden.Denoiser()
+    first = d.run(colour[0])
+    np.testing.assert_array_equal(first, d.run(colour[0]))  # a first frame is a still
+    still = d.run(colour[1])
+    motion = np.zeros(colour[1].shape[:2] + (2,), np.float32)
+    second = d.run(colour[1], previous=first, motion=motion)
+    assert second.shape == still.shape
+    assert not np.array_equal(second, still)
+    assert second.min() >= 0
+    # The temporal step is a blend: the frame stays near its still.
+    assert np.mean((second - still) ** 2) < 0.1 * np.mean(still ** 2)
+    with pytest.raises(ValueError, match="previous needs motion"):
+        d.run(colour[1], previous=first)
+    with pytest.raises(ValueError, match="motion: expected 2 or 4 channels"):
+        d.run(colour[1], previous=first, motion=np.zeros(colour[1].shape[:2] + (3,), np.float32))
+    with pytest.raises(ValueError, match="previous: shape"):
+        d.run(colour[1], previous=first[:32], motion=motion)

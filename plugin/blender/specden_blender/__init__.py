@@ -85,6 +85,7 @@ class SpecdenPreferences(bpy.types.AddonPreferences):
 
 
 _denoisers = {}  # one per setting: an animation loads the models once, not per frame
+temporal_frames = []  # frames denoised with the frame before them, for hosts and tests
 
 
 def _denoiser(context):
@@ -97,12 +98,18 @@ def _denoiser(context):
     return _denoisers[key]
 
 
-def _denoise_file(context, path, layer, camera, progress=None):
+def _denoise_file(context, path, layer, camera, progress=None, previous=None):
     """Denoises one view layer of a multilayer EXR; returns (RGB float32 H x W x 3,
     top row first, the frame's passes from passes.read_layer, and the passes a
-    richer model would have read: the default runs on whatever the layer has)."""
+    richer model would have read: the default runs on whatever the layer has).
+    previous: the denoised colour of the frame before, blended in along the layer's
+    Vector pass (an animation: no shimmer from frame to frame); ignored without one."""
     d = _denoiser(context)
     frame = passes.read_layer(path, layer)
+    temporal = {}
+    if previous is not None and frame.get("motion") is not None and previous.shape == frame["color"].shape:
+        temporal = {"previous": previous, "motion": frame["motion"]}
+    frame["temporal"] = bool(temporal)
     missing = [name for name in d.required_inputs if frame.get(name) is None]
     if missing:
         raise passes.MissingPasses(missing, layer)
@@ -111,7 +118,7 @@ def _denoise_file(context, path, layer, camera, progress=None):
         normal = passes.camera_space_normals(normal, camera.matrix_world)
     rgb = d.run(frame["color"], frame.get("albedo") if "albedo" in d.inputs else None,
                 normal if "normal" in d.inputs else None, frame.get("depth") if "depth" in d.inputs else None,
-                progress=progress)
+                progress=progress, **temporal)
     return rgb, frame, [name for name in d.inputs if frame.get(name) is None]
 
 
@@ -247,6 +254,23 @@ class SPECDEN_OT_denoise(bpy.types.Operator):
 
 def _render_started(scene, _depsgraph=None):
     scene.specden.frames_written = False
+    # An animation is denoised as a sequence, which follows each pixel along the Vector
+    # pass: turn it on (Cycles writes it only with motion blur off).
+    _vector_pass_on(scene.specden, None)
+
+
+def _previous_output(scene, frame):
+    """The denoised colour of `frame` - 1 as written (this render's, or an earlier one's
+    when a render restarts at `frame`), else None."""
+    s = scene.specden
+    path = bpy.path.abspath(scene.render.frame_path(frame=frame - 1))
+    target = path if s.animation_output == "REPLACE" else passes.beside(path)
+    if frame - 1 < scene.frame_start or not os.path.exists(target):
+        return None
+    try:
+        return passes.read_layer(target, _view_layer_name(scene))["color"]
+    except RuntimeError:
+        return None
 
 
 def _after_render_frame(scene, _depsgraph=None):
@@ -262,10 +286,14 @@ def _after_render_frame(scene, _depsgraph=None):
               file=sys.stderr)
         return
     try:
-        rgb, frame, lacking = _denoise_file(bpy.context, path, _view_layer_name(scene), scene.camera)
+        rgb, frame, lacking = _denoise_file(bpy.context, path, _view_layer_name(scene), scene.camera,
+                                            previous=_previous_output(scene, scene.frame_current))
         target = path if s.animation_output == "REPLACE" else passes.beside(path)
         passes.write_result(path, target, frame, rgb)
-        print(f"specden: denoised {path} -> {target}" + (f"; {passes.improve_hint(lacking)}" if lacking else ""))
+        if frame["temporal"]:
+            temporal_frames.append(scene.frame_current)
+        print(f"specden: denoised {path} -> {target}" + (" (temporal, with the frame before)" if frame["temporal"] else "")
+              + (f"; {passes.improve_hint(lacking)}" if lacking else ""))
     except Exception as e:
         print(f"specden: {path}: {e}", file=sys.stderr)
 
@@ -293,11 +321,20 @@ def _view_layer_name(scene):
     return view_layer.name if view_layer is not None else scene.view_layers[0].name
 
 
+def _vector_pass_on(settings, context):
+    """Turning the add-on's denoising on turns the Vector pass on (see _render_started)."""
+    scene = settings.id_data
+    if settings.denoise_after_render and not scene.render.use_motion_blur:
+        for view_layer in scene.view_layers:
+            view_layer.use_pass_vector = True
+
+
 class SpecdenSceneSettings(bpy.types.PropertyGroup):
     denoise_after_render: bpy.props.BoolProperty(
-        name="Denoise after render", default=False,
+        name="Denoise after render", default=False, update=_vector_pass_on,
         description="Denoise every rendered frame: a still into the image \"Render Result (specden)\", "
-                    "an animation's frames into their output files or beside them")
+                    "an animation's frames into their output files or beside them, each with the frame "
+                    "before along the Vector pass (turned on with this)")
     animation_output: bpy.props.EnumProperty(
         name="Animation frames", default="BESIDE",
         items=[("BESIDE", "Beside the output", "Write frame_0001_denoised.exr next to frame_0001.exr"),

@@ -34,8 +34,8 @@ def _find_layer(spec):
 
 
 def read_layer(path, layer=None):
-    """Colour (H x W x 3), alpha, albedo, normal (world space, as Cycles writes it)
-    and depth of one view layer, as float32 arrays with the top row first. Absent
+    """Colour (H x W x 3), alpha, albedo, normal (world space, as Cycles writes it),
+    depth and motion (the Vector pass, H x W x 4) of one view layer, as float32 arrays with the top row first. Absent
     passes are None."""
     buf = oiio.ImageBuf(path)
     if buf.has_error:
@@ -61,7 +61,10 @@ def read_layer(path, layer=None):
     return {"path": path, "layer": layer, "color": color, "alpha": None if alpha is None else alpha[..., 0],
             "albedo": pick(["Denoising Albedo.R", "Denoising Albedo.G", "Denoising Albedo.B"]),
             "normal": pick(["Denoising Normal.X", "Denoising Normal.Y", "Denoising Normal.Z"]),
-            "depth": depth, "channel_names": color_names}
+            "depth": depth, "channel_names": color_names,
+            # Blender's Vector pass (written with motion blur off): X, Y towards the
+            # previous frame, Z, W towards the next, in pixels, y up; specden reads it as is.
+            "motion": pick(["Vector.X", "Vector.Y", "Vector.Z", "Vector.W"])}
 
 
 def camera_space_normals(normal, camera_matrix_world):

@@ -40,6 +40,21 @@ struct Aux {
     /// override discovery; they refer to the aux image if given, else to colour.
     std::string color_channels, albedo_channels, normal_channels, depth_channels, luma_channels,
         variance_channels;
+    /// A frame of a sequence: the previous frame's output as it was written (its result
+    /// channels: the colour channels, or "<layer>.R/G/B" with Options::layer; its depth
+    /// and, for a pbrt-v4 render, its camera matrices in the header, which the output
+    /// keeps). It is warped to this frame and blended into the result, so that the
+    /// residual error does not change from frame to frame (docs/design.md, "Temporal
+    /// mode"). Uninitialised: the frame runs as a still (a sequence's first frame, or
+    /// the frame after a cut).
+    OIIO::ImageBuf previous;
+    /// Motion to the previous frame: an image with the motion channels (else they are
+    /// looked for in the colour image). `motion_channels` names them: 2 (x, y in pixels
+    /// towards where the point was in the previous frame, y down) or 4 (Blender's
+    /// Vector.X,Y,Z,W). Neither given: Blender's Vector pass if the frame has one, else
+    /// the camera matrices pbrt-v4 writes and depth (static geometry).
+    OIIO::ImageBuf motion;
+    std::string motion_channels;
 };
 
 /// Told the network running ("srd", "mc", "single", "fast"), tiles done and tiles in all,
@@ -100,6 +115,9 @@ struct Options {
     /// and 1: on in every mode ("fast" with wider gain bounds, at about 1.7x the preview's
     /// time); 0: off.
     int anchor = -1;
+    /// Use Aux::previous where it is given (a frame of a sequence); false: every frame
+    /// runs as a still.
+    bool temporal = true;
     /// Progress and cancellation for every run (see Progress).
     Progress progress;
 };
@@ -115,7 +133,8 @@ struct Report {
     std::vector<std::string> missing_inputs;
     /// Seconds of each stage of the run, in order: "input" (channel discovery and
     /// packing), each network ("single", "srd", "mc", "fast"; of which "... build" was
-    /// building it for this size), "merge", "output" (the result image).
+    /// building it for this size), "merge", "temporal" (warping and blending the previous
+    /// output, in a sequence), "output" (the result image).
     std::vector<std::pair<std::string, double>> stage_seconds;
 };
 
