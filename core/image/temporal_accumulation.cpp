@@ -58,6 +58,7 @@ TemporalStats accumulate_temporal(const ImageView& current, const ImageView& his
                     ++n;
                 }
             bool moved = false;
+            float kept[4];
             for (int k = 0; k < nc; ++k) {
                 const float mean = sum[k] / float(n);
                 const float sd = std::sqrt(std::max(0.f, sum2[k] / float(n) - mean * mean));
@@ -65,10 +66,11 @@ TemporalStats accumulate_temporal(const ImageView& current, const ImageView& his
                 // The box always holds this frame's own value: its pixel may lie outside
                 // its neighbourhood's mean +- spread (an edge, a highlight).
                 const float lo = std::min(mean - half, c[k]), hi = std::max(mean + half, c[k]);
-                const float kept = std::min(std::max(hist[k], lo), hi);
-                moved |= kept != hist[k];
-                o[k] = options.blend * c[k] + (1 - options.blend) * kept;
+                kept[k] = std::min(std::max(hist[k], lo), hi);
+                moved |= kept[k] != hist[k];
             }
+            const float blend = moved ? options.clamped_blend : options.blend;
+            for (int k = 0; k < nc; ++k) o[k] = blend * c[k] + (1 - blend) * kept[k];
             ++followed;
             clamped += moved;
         }

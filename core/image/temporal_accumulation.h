@@ -15,6 +15,11 @@ struct TemporalOptions {
     /// Weight of this frame's own result where the history is trusted. 0.2 averages about
     /// nine frames: the residual's frame-to-frame change falls to about a tenth.
     float blend = 0.2f;
+    /// The same where the box had to move the history (any channel): a history outside it
+    /// is a sign the warp missed something (a moving object), so this frame takes over
+    /// faster there. On the validation sequence with a moving object this brought the error
+    /// where the picture changes below the per-frame result's (24.0 -> 21.7, per frame 24.3).
+    float clamped_blend = 0.5f;
     /// Half-width of the clamp box, per channel: `spread` times the standard deviation of
     /// this frame's 3x3 neighbourhood, plus `tolerance` times its mean. The tolerance is
     /// what lets a smooth region average at all: a denoised wall has almost no spread, and
@@ -31,7 +36,8 @@ struct TemporalStats {
 };
 
 /// out = current where `trust` is 0 or the history is not finite, else
-/// blend * current + (1 - blend) * clamp(history, box of current's 3x3 neighbourhood).
+/// b * current + (1 - b) * clamp(history, box of current's 3x3 neighbourhood), with
+/// b = blend, or clamped_blend where the clamp moved the history.
 /// `current`, `history` and `out` have the same channels; `trust` has one. `out` must not
 /// alias `current` (its neighbourhood is read). Per channel alike, so a grey frame and a
 /// grey history stay grey. Throws specden::Error naming the sizes when they differ.
