@@ -6,6 +6,9 @@
 #   - specden --denoise:mode=fast, one run (target: per frame <= 0.8x oiiotool's);
 #   - specden --denoise (the default), one run (target: per frame <= the default's
 #     in-memory time, bench_frame, + 0.5x oiiotool's), and 10 separate runs;
+#   - specden --denoise:temporal=0, one run: the frames as stills. The frames carry pbrt's
+#     camera matrices (the same camera: every pixel follows its history), so the default
+#     one run is the temporal mode at its full cost (target: <= 1.25x the stills);
 #   - bench_frame: the default and fast in memory, for the target and the overhead.
 # Usage: bench/bench_sequence.sh [SPECDEN] [FRAMES] [BUILD]
 set -euo pipefail
@@ -32,23 +35,28 @@ for f in $(seq 1 "$frames"); do
   "$specden" "$tmp/in.$n.exr" --denoise -o "$tmp/one.$n.exr" > /dev/null
 done
 t4=$(now)
+"$specden" --frames "1-$frames" "$tmp/in.#.exr" --denoise:temporal=0 -o "$tmp/still.#.exr" > /dev/null
+t5=$(now)
 cmp -s "$tmp/seq.0001.exr" "$tmp/one.0001.exr" || { echo "bench_sequence: outputs differ" >&2; exit 1; }
+"$specden" --frames 2 "$tmp/in.#.exr" --info --denoise -o "$tmp/seq.#.exr" | grep -q "^temporal: history from" ||
+  { echo "bench_sequence: the sequence did not run temporally" >&2; exit 1; }
 mem_default=$("$build/bench/bench_frame" "$tmp/frame.exr" 3)
 mem_fast=$("$build/bench/bench_frame" "$tmp/frame.exr" 3 auto - fast)
-python3 - "$t0" "$t1" "$t2" "$t3" "$t4" "$frames" "$mem_default" "$mem_fast" <<'PY'
+python3 - "$t0" "$t1" "$t2" "$t3" "$t4" "$t5" "$frames" "$mem_default" "$mem_fast" <<'PY'
 import sys
-t0, t1, t2, t3, t4, n, mem_default, mem_fast = map(float, sys.argv[1:9])
-oiio, fast, seq, sep = (t1 - t0) / n, (t2 - t1) / n, (t3 - t2) / n, (t4 - t3) / n
+t0, t1, t2, t3, t4, t5, n, mem_default, mem_fast = map(float, sys.argv[1:10])
+oiio, fast, seq, sep, still = (t1 - t0) / n, (t2 - t1) / n, (t3 - t2) / n, (t4 - t3) / n, (t5 - t4) / n
 mem_default, mem_fast = mem_default / 1e3, mem_fast / 1e3
 default_target = mem_default + 0.5 * oiio
 print(f'{{"case":"sequence_720p","frames":{int(n)},"oiiotool_s":{oiio:.3f},"fast_s":{fast:.3f},'
-      f'"default_s":{seq:.3f},"separate_s":{sep:.3f},"default_in_memory_s":{mem_default:.3f},'
+      f'"default_s":{seq:.3f},"stills_s":{still:.3f},"separate_s":{sep:.3f},"default_in_memory_s":{mem_default:.3f},'
       f'"fast_in_memory_s":{mem_fast:.3f}}}')
 print("| per frame (1280x720, 13 half channels) | s |")
 print("|---|---|")
 print(f"| oiiotool read + write (one run over {int(n)} frames) | {oiio:.3f} |")
 print(f"| specden --denoise:mode=fast (one run) | {fast:.3f} |")
-print(f"| specden --denoise, the default (one run) | {seq:.3f} |")
+print(f"| specden --denoise, the default (one run, temporal) | {seq:.3f} |")
+print(f"| specden --denoise:temporal=0 (one run, stills) | {still:.3f} |")
 print(f"| specden --denoise, {int(n)} separate runs | {sep:.3f} |")
 print(f"| the default in memory (bench_frame) | {mem_default:.3f} |")
 print(f"| fast in memory (bench_frame) | {mem_fast:.3f} |")
@@ -56,4 +64,5 @@ print(f"fast / oiiotool: {fast / oiio:.2f} (target <= 0.80)")
 print(f"default: {seq:.3f} s against in-memory + 0.5 x oiiotool = {default_target:.3f} s: "
       f"{seq / default_target:.2f}x (target <= 1.00)")
 print(f"sequence speed-up over separate runs: {sep / seq:.2f}x")
+print(f"temporal / stills: {seq / still:.2f} (target <= 1.25)")
 PY
