@@ -240,9 +240,13 @@ TEST_CASE("temporal: the command runs a sequence temporally - a restarted job eq
     REQUIRE(cli::run_chain({"--frames", "1-3", in, "--denoise:model=" + model, "-o", (dir / "restart.@.exr").string(),
                             "--skip-existing"}) == 0);
     CHECK(pixels("restart.3.exr") == pixels("full.3.exr"));
-    // Frames that do not follow each other run as stills.
+    // Frames that do not follow each other run as stills, and so does a sequence run
+    // backwards (frame 2 would otherwise read frame 1's output of an earlier run).
     REQUIRE(run("1-3x2", "sparse.@.exr") == 0);
     CHECK(pixels("sparse.3.exr") == pixels("still.3.exr"));
+    fs::copy_file(dir / "full.1.exr", dir / "backwards.1.exr");
+    REQUIRE(run("3-2", "backwards.@.exr") == 0);
+    CHECK(pixels("backwards.2.exr") == pixels("still.2.exr"));
     CHECK(run("1", "bad.@.exr", ":temporal=2") == 1);  // "--denoise:temporal=2: expected 0 or 1"
     CHECK_FALSE(fs::exists(dir / "bad.1.exr"));
 }

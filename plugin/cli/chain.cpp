@@ -78,8 +78,8 @@ struct Session {
     // A sequence's temporal mode: frame N reads frame N-1's output from disk, as written,
     // so that a job restarted at frame N gives the frames an uninterrupted run gives.
     const Chain* chain = nullptr;
-    std::set<int> frames_in_run;
-    int first_frame = 0;
+    /// The frame before this one in the run's list (run, skipped or failed); none for the first.
+    std::optional<int> frame_before;
     /// The last frame's result as its -o writes it (its pixel type, a lossless EXR), so
     /// that the next frame reads the values a read of that file would give, without
     /// reading the file just written.
@@ -260,11 +260,12 @@ std::optional<Step> output_of(const Session& session, int frame, size_t step)
     return std::nullopt;
 }
 
-/// The frame before this one, when the frames follow each other: N-1 is in this run, or
-/// this is the run's first frame (a restarted job reads what the last one wrote).
+/// Whether this frame follows N-1: N-1 came just before it in this run's list, or this is
+/// the run's first frame (a restarted job reads what the last one wrote). Not for frames
+/// that skip (1-100x2) or run backwards (100-1), whose N-1 is not written yet.
 bool follows_previous(const Session& session)
 {
-    return session.frames_in_run.count(session.frame - 1) || session.frame == session.first_frame;
+    return !session.frame_before || *session.frame_before == session.frame - 1;
 }
 
 /// `result` as `out` (an -o step) writes it, where a read of that file gives exactly
@@ -722,10 +723,9 @@ int run_sequence(const Chain& chain, Session& session)
     };
     session.overlap_io = frames.size() > 1;
     session.chain = &chain;
-    session.frames_in_run = std::set<int>(frames.begin(), frames.end());
-    session.first_frame = frames.front();
     for (size_t i = 0; i < frames.size(); ++i) {
         const int frame = frames[i];
+        if (i > 0) session.frame_before = frames[i - 1];
         const std::vector<Step> steps = steps_for_frame(chain, frame);
         if (will_skip(steps)) {
             ++skipped;
