@@ -36,6 +36,12 @@ SEQUENCES = [(5100, "--res 192"), (5120, "--res 192 --moving")]  # gen seed (= f
 SEQ_FRAMES, SEQ_REF_SPP = 8, 256
 SEQ_SEEDS = {"spp0016.exr": (16, 100), "spp0064.exr": (64, 200), "ref.exr": (SEQ_REF_SPP, 7700),
              "ref_b.exr": (SEQ_REF_SPP, 8700)}  # file: spp, seed base (+ frame)
+# Training sequences for a recurrent temporal network (issue 33): six camera paths at 256
+# pixels, three with a moving object. The target of each frame is an independent 128-spp
+# render, not a reference: a squared error stays unbiased on it (Noise2Noise), at a quarter of
+# a 512-spp reference's cost.
+TRAIN_SEQUENCES = [(5200 + 10 * i, "--moving" if i % 2 else "-") for i in range(6)]
+TRAIN_SEQ_SEEDS = {"spp0016.exr": (16, 300), "spp0064.exr": (64, 400), "target.exr": (128, 500)}
 
 
 def renderer():
@@ -62,13 +68,13 @@ def rows(dataset):
                 out.append(row(set_, i, "ref_b.exr", "render", gen, i, opts, REF_SPP, REF_B_SEED))
         return out
 
-    def sequence_rows(set_, sequences):
+    def sequence_rows(set_, sequences, seeds=SEQ_SEEDS):
         out = []
         # Every sequence's inputs first, its references last: the inputs are usable early.
-        for file, (spp, seed) in SEQ_SEEDS.items():
+        for file, (spp, seed) in seeds.items():
             for first, opts in sequences:
                 for k in range(SEQ_FRAMES):
-                    frame_opts = opts + (" --frame %d" % k if k else "")
+                    frame_opts = (opts + (" --frame %d" % k if k else "")).replace("- ", "").strip() or "-"
                     out.append(row(set_, first + k, file, "render", OWN_GEN, first, frame_opts, spp, seed + 1 + k))
         return out
 
@@ -104,6 +110,7 @@ def rows(dataset):
     out += real_rows("scene:coloured", coloured)
     out += dataset_rows("textured", textured, "-")
     out += dataset_rows("caustics", caustics, "--caustics")
+    out += sequence_rows("seq_train", TRAIN_SEQUENCES, TRAIN_SEQ_SEEDS)
     return out
 
 
