@@ -9,6 +9,7 @@
 
 #include <OpenImageIO/strutil.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 
@@ -182,7 +183,7 @@ std::string apply_temporal(std::vector<float>& rgb, const OIIO::ImageBuf& color,
             core::motion_from_blender_vector(core::ImageView::packed(m.data(), w, h, 4), motion_view);
             source = "Blender's Vector pass (" + names + ")";
         } else {
-            motion = std::move(m);
+            std::copy(m.begin(), m.end(), motion.begin());  // motion_view points into `motion`
             source = "motion channels " + names;
         }
         if (!depth.empty()) {
