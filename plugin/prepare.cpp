@@ -131,7 +131,7 @@ Prepared prepare_denoise(const OIIO::ImageBuf& color, const Aux& aux, const core
 
     // Explicit colour channels need no layer unless one was asked for; AOVs are
     // then still looked for in the only layer, if there is one.
-    std::string layer;
+    std::string& layer = p.layer;
     if (aux.color_channels.empty() || !aux.input_layer.empty()) {
         layer = choose_layer(color.spec(), aux.input_layer, color_name);
     } else {

@@ -27,6 +27,8 @@ void force_read(const OIIO::ImageBuf& buf, const std::string& name);
 struct Prepared {
     OIIO::ROI roi;
     std::vector<int> color_channels;
+    /// The render layer the channels were looked for in ("ViewLayer"; empty: the top level).
+    std::string layer;
     std::vector<float> color, albedo, normal, depth, luma;
     /// sqrt(per-sample variance / spp): the noise of the pixel mean (empty: none).
     std::vector<float> variance;

@@ -23,7 +23,9 @@ constexpr double kCutFraction = 0.25;
 
 /// Blender's depth is the distance along the view axis, and its Vector pass carries no
 /// camera: the depth a point should have had is taken as this frame's, which a frame's
-/// move changes little. Looser than the camera test's 5 % for that.
+/// move changes little; 10 % for that. The camera's motion gives that depth exactly: 1 %
+/// is half precision's margin, and tight enough to catch an object that moved a few
+/// centimetres (pbrt's camera matrices know nothing of moving objects).
 constexpr float kVectorDepthTolerance = 0.1f;
 constexpr float kCameraDepthTolerance = 0.01f;
 
@@ -42,15 +44,6 @@ std::optional<core::CameraMatrices> camera_of(const OIIO::ImageSpec& spec)
     auto to_camera = matrix_attribute(spec, "worldToCamera"), to_ndc = matrix_attribute(spec, "worldToNDC");
     if (!to_camera || !to_ndc) return std::nullopt;
     return core::CameraMatrices{*to_camera, *to_ndc};
-}
-
-/// The layer of this frame's colour channels ("ViewLayer" of "ViewLayer.Combined.R").
-std::string layer_of(const OIIO::ImageSpec& spec, const Prepared& p)
-{
-    const std::string first = spec.channel_name(p.color_channels[0]);
-    for (const char* pass : {".Combined.", ".rgba.", ".beauty."})
-        if (const size_t at = first.find(pass); at != std::string::npos) return first.substr(0, at);
-    return {};
 }
 
 /// Motion channels: the explicit names (2 in specden's convention, or 4 in Blender's
@@ -153,7 +146,7 @@ std::string apply_temporal(std::vector<float>& rgb, const OIIO::ImageBuf& color,
                           channel_list(previous.spec()), ")");
 
     // Motion to the previous frame.
-    const std::string in_layer = layer_of(color.spec(), p);
+    const std::string& in_layer = p.layer;
     const OIIO::ImageBuf& motion_image = aux.motion.initialized() ? aux.motion : color;
     const std::string motion_name = image_name(motion_image, "motion image");
     if (&motion_image != &color) {
@@ -165,9 +158,6 @@ std::string apply_temporal(std::vector<float>& rgb, const OIIO::ImageBuf& color,
     const OIIO::ROI motion_roi = &motion_image == &color ? p.roi : motion_image.roi();
     std::vector<float> motion(size_t(w) * h * 2), expected_depth;
     std::string source;
-    // The camera's motion gives the depth each point had exactly: 1 % is half precision's
-    // margin, and tight enough to catch an object that moved a few centimetres (pbrt's
-    // camera matrices know nothing of moving objects; the depth test and the clamp do).
     float depth_tolerance = kCameraDepthTolerance;
     // Raw depth (not the networks' normalised input): from Aux::depth where given.
     const OIIO::ImageBuf& depth_image = aux.depth.initialized() ? aux.depth : color;
