@@ -41,6 +41,10 @@ SEQ_SEEDS = {"spp0016.exr": (16, 100), "spp0064.exr": (64, 200), "ref.exr": (SEQ
 # render, not a reference: a squared error stays unbiased on it (Noise2Noise), at a quarter of
 # a 512-spp reference's cost.
 TRAIN_SEQUENCES = [(5200 + 10 * i, "--moving" if i % 2 else "-") for i in range(6)]
+# Spectral validation scenes (issue 34): pbrt-v4's spectral film (16 bands) at 128 pixels, two
+# references for noise-corrected band scores, and gbuffer.exr, the gbuffer film's AOVs of the
+# same view (render_lib.sh swaps the film). Every third with --caustics: emission lines.
+SPECTRAL_VAL = [(5300 + i, "--res 128 --spectral" + (" --caustics" if i % 3 == 2 else "")) for i in range(6)]
 TRAIN_SEQ_SEEDS = {"spp0016.exr": (16, 300), "spp0064.exr": (64, 400), "target.exr": (128, 500)}
 
 
@@ -103,6 +107,9 @@ def rows(dataset):
     out += scene_rows("own_val", own_val, OWN_GEN, "-", ref_b=True)       # held out: validation
     out += scene_rows("own_train", own_train, OWN_GEN, "-")
     out += sequence_rows("seq_val", SEQUENCES)
+    for i, opts in SPECTRAL_VAL:
+        out += [row("spectral_val", i, "gbuffer.exr", "render", OWN_GEN, i, opts, 16, INPUT_SEED)]
+        out += scene_rows("spectral_val", [i], OWN_GEN, opts, ref_b=True)
     out += real_rows("dataset:train", DATASET_TRAIN)
     out += real_rows("scene:own_train", own_train)
     out += real_rows("scene:textured", textured)

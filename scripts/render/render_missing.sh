@@ -22,7 +22,7 @@
 # --verify: render nothing that is missing; check what is there, and render the cheapest file
 #   of each selected set that has a checksum (a dataset's file, or one rendered before) again in
 #   a temporary folder and compare its pixels: does this pbrt build still give the same bits?
-# --only SET,...: only those sets (own_val own_train real coloured textured caustics).
+# --only SET,...: only those sets (own_val own_train seq_val spectral_val real coloured textured caustics seq_train).
 # --jobs N: N renders at a time, each with SPECDEN_RENDER_THREADS threads (default nproc).
 # --pbrt PBRT (or $SPECDEN_PBRT): the renderer; default build_pbrt.sh's binary in the cache
 #   (built on first use, about 12 minutes on 2 cores).
