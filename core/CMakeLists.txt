@@ -21,6 +21,9 @@ add_library(specden_core STATIC
   networks/unet.cpp
   networks/unet_filter.cpp
   networks/weights.cpp
+  image/band_filter.cpp
+  image/band_integration.cpp
+  image/band_metrics.cpp
   image/colour_anchor.cpp
   image/demodulation.cpp
   image/grey_gate.cpp

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # specden_ocio: colour alone: transforms through OpenColorIO, the YUV transform and
 # the YUV merge. The networks are run by plugin/pipeline.
-add_library(specden_ocio STATIC color_config.cpp merge.cpp yuv.cpp)
+add_library(specden_ocio STATIC color_config.cpp merge.cpp spectral_observer.cpp yuv.cpp)
 target_compile_features(specden_ocio PUBLIC cxx_std_17)
 target_include_directories(specden_ocio PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(specden_ocio PUBLIC specden_core PRIVATE OpenColorIO::OpenColorIO)
