@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # specden: the public library (ImageBufAlgo-style calls) and the specden command.
-add_library(specden STATIC aov.cpp denoise.cpp eval.cpp eval_report.cpp prepare.cpp spectral_layout.cpp temporal.cpp
+add_library(specden STATIC aov.cpp denoise.cpp eval.cpp eval_report.cpp prepare.cpp spectral_denoise.cpp spectral_eval.cpp spectral_layout.cpp temporal.cpp
   train/dataset.cpp)
 add_library(specden::specden ALIAS specden)
 target_compile_features(specden PUBLIC cxx_std_17)
@@ -8,6 +8,8 @@ target_include_directories(specden
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(specden PUBLIC OpenImageIO::OpenImageIO PRIVATE specden_pipeline specden_core specden_ocio)
+# Header-only: the band scores' JSON (specden eval --bands --format json).
+target_link_libraries(specden PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 set_target_properties(specden PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME specden)
 target_compile_definitions(specden PRIVATE
   SPECDEN_INSTALL_MODELS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/specden/models"

@@ -3,6 +3,7 @@
 #include "specden/denoise.h"
 
 #include "plugin/prepare.h"
+#include "plugin/spectral_denoise.h"
 #include "plugin/spectral_layout.h"
 #include "plugin/temporal.h"
 #include "core/util/error.h"
@@ -57,6 +58,8 @@ Denoiser::Denoiser(const Options& opt) : m_impl(std::make_unique<Impl>())
     m_impl->opt = opt;
     try {
         m_impl->mode = pipeline::parse_mode(opt.mode);
+        if (opt.spectral != "shared" && opt.spectral != "per-band" && opt.spectral != "off")
+            SPECDEN_ERROR("spectral '", opt.spectral, "': expected shared, per-band or off");
         m_impl->pipeline = load_pipeline(opt, networks_for(opt.mode));
         m_impl->required = m_impl->pipeline->required_features();
         m_impl->wanted = m_impl->pipeline->wanted_features();
@@ -123,6 +126,18 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
             m_impl->opt.temporal ? apply_temporal(out, color, p, aux, m_impl->opt.layer) : std::string();
         const double temporal_seconds = since(t);
         t = clock::now();
+        // The bands after the RGB: the denoised RGB is their guide and their target.
+        DenoisedBands bands;
+        if (!spectral.empty() && m_impl->opt.spectral != "off") {
+            BandOptions bo;
+            bo.method = m_impl->opt.spectral;
+            bo.match_rgb = m_impl->opt.spectral_match;
+            bo.max_memory_mb = m_impl->opt.max_memory_mb;
+            bo.threads = nthreads;
+            bands = denoise_bands(color, spectral, p, out, bo);
+        }
+        const double spectral_seconds = since(t);
+        t = clock::now();
         // dst == color (as ImageBufAlgo allows): RGB is replaced in place, sparing a
         // copy of every channel of the frame.
         const bool in_place = &dst == &color && can_write_in_place(dst, p, m_impl->opt.layer);
@@ -137,6 +152,7 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
             refill_with_rgb(dst, color, p, out);
         else
             result = image_with_rgb(color, p, out, m_impl->opt.layer);
+        if (!bands.planes.empty()) set_bands(in_place || refill ? dst : result, spectral, p.roi, bands.planes);
         const double output_seconds = since(t);
         if (report) {
             auto& stages = report->stage_seconds;
@@ -148,6 +164,7 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
                 }
             if (r.merge_seconds > 0) stages.emplace_back("merge", r.merge_seconds);
             if (!temporal.empty()) stages.emplace_back("temporal", temporal_seconds);
+            if (!bands.planes.empty()) stages.emplace_back("spectral", spectral_seconds);
             stages.emplace_back("output", output_seconds);
             std::string s = std::string("mode ") + pipeline::name_of(mode);
             for (const std::string& c : p.chosen)
@@ -161,9 +178,11 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
             s += "\n" + r.summary();
             if (!temporal.empty()) s += "\n" + temporal;
             else if (aux.previous.initialized()) s += "\ntemporal: off (Options::temporal)";
-            if (!spectral.empty())
+            if (!bands.summary.empty())
+                s += "\n" + bands.summary;
+            else if (!spectral.empty())
                 s += "\nspectral: " + spectral.summary() +
-                     "; the bands are passed through as they came (RGB alone is denoised)";
+                     "; the bands are passed through as they came (Options::spectral off)";
             // Every network reads the same colour, so count the inputs once.
             if (!r.first()) SPECDEN_ERROR("mode ", pipeline::name_of(mode), " ran no network");
             const core::FilterReport& first = *r.first();

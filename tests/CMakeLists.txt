@@ -27,6 +27,8 @@ add_executable(specden_tests
   tiling_test.cpp
   reprojection_test.cpp
   temporal_test.cpp
+  band_filter_test.cpp
+  spectral_denoise_test.cpp
   spectral_layout_test.cpp
   train_test.cpp
   ops_test.cpp

@@ -89,14 +89,16 @@ TEST_CASE("spectral: a malformed band name or two bands of one wavelength are er
                          doctest::Contains("channels S0.550nm and S0.550,0nm are the same wavelength"), Error);
 }
 
-TEST_CASE("spectral: a spectral image denoises its RGB, says how many bands it found, and keeps them as they came")
+TEST_CASE("spectral: a spectral image says how many bands it found, and with spectral off keeps them as they came")
 {
     OIIO::ImageBuf src = image_with({"S0.450,000nm", "S0.550,000nm", "S0.650,000nm"});
-    const Options o;  // the shipped default, which runs on colour alone: pbrt's spectral film writes no AOVs
+    Options o;  // the shipped default, which runs on colour alone: pbrt's spectral film writes no AOVs
+    o.spectral = "off";
     Report report;
     OIIO::ImageBuf dst;
     REQUIRE_MESSAGE(denoise(dst, src, {}, o, {}, 0, &report), dst.geterror());
     CHECK(report.summary.find("spectral: 3 emissive bands (S0) from 450.0 to 650.0 nm") != std::string::npos);
+    CHECK(report.summary.find("passed through as they came") != std::string::npos);
     REQUIRE(dst.spec().nchannels == 6);
     const auto cmp = OIIO::ImageBufAlgo::compare(OIIO::ImageBufAlgo::channels(dst, 3, {3, 4, 5}),
                                                  OIIO::ImageBufAlgo::channels(src, 3, {3, 4, 5}), 0, 0);

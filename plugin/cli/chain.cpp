@@ -326,6 +326,8 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
         opt.max_memory_mb = to_count("--denoise", "maxmem", m.at("maxmem"), 1, "1 MiB or more");
     if (m.count("tile")) opt.tile = to_count("--denoise", "tile", m.at("tile"), 0, "0 (auto) or more pixels");
     if (m.count("motionch")) s.aux.motion_channels = m.at("motionch");
+    if (m.count("spectral")) opt.spectral = m.at("spectral");
+    if (m.count("bandmatch")) opt.spectral_match = to_switch("--denoise", "bandmatch", m.at("bandmatch"));
     const bool temporal = m.count("temporal") ? to_switch("--denoise", "temporal", m.at("temporal")) : true;
     // The key of the Denoiser below leaves temporal= out: it changes no network.
     std::string temporal_note;
@@ -471,7 +473,9 @@ const std::vector<Command>& commands()
           {"anchor", "0|1", "1", "take the colour network's local mean colour and luminance back to the input's where they differ by more than its noise (mode fast: 0 is about 1.7x faster and paints colour)"},
           {"varmodel", "path|none", "none (no variance model ships)", "SRd weights trained with the variance feature, used for renders that have variance"},
           {"temporal", "0|1", "1 in a sequence", "blend frame N-1's output (read from its -o file), warped along the motion, into frame N: no shimmer from frame to frame"},
-          {"motionch", "names", "discovered", "motion channels: 2 (x,y to the previous frame, pixels, y down) or 4 (Blender's Vector.X,Y,Z,W)"}},
+          {"motionch", "names", "discovered", "motion channels: 2 (x,y to the previous frame, pixels, y down) or 4 (Blender's Vector.X,Y,Z,W)"},
+          {"spectral", "shared|per-band|off", "shared", "a spectral EXR's S0 bands: denoise them with weights shared by every band (from the denoised RGB), each with its own, or pass them through"},
+          {"bandmatch", "0|1", "1", "hold the denoised bands to the denoised RGB through the CIE 1931 observer"}},
          denoise_command},
         {"-o", 1, "FILE", "Write the top image (temporary file, then rename)", true,
          {{"datatype", "type", "input's", "pixel type: half, float, ..."},

@@ -6,6 +6,7 @@
 #include "plugin/eval.h"
 #include "plugin/eval_report.h"
 #include "plugin/prepare.h"
+#include "plugin/spectral_eval.h"
 
 #include <OpenImageIO/argparse.h>
 
@@ -23,7 +24,8 @@ int run_eval(const std::vector<std::string>& args)
     OIIO::ArgParse ap;
     ap.intro("specden eval -- the paper's Table 1: MSE, PSNR, SSIM, luminance and chrominance\n"
              "errors of SRd, the secondary denoiser, the merge and the swaps with ground truth")
-        .usage("specden eval NOISY.exr... --ref REF.exr | --dataset DIR [options]")
+        .usage("specden eval NOISY.exr... --ref REF.exr | --dataset DIR [options]\n"
+               "       specden eval --bands IMAGE.exr... --ref REF.exr [--ref-b REF_B.exr] [--format FMT] [-o FILE]")
         .exit_on_error(false);
     ap.arg("filename").hidden().action([&](OIIO::cspan<const char*> a) { noisy.emplace_back(a[0]); });
     ap.arg("--ref FILE").help("Reference for the noisy images given").defaultval("");
@@ -38,6 +40,11 @@ int run_eval(const std::vector<std::string>& args)
     ap.arg("--second-ref NAME").dest("second_ref")
         .help("File name of a scene's second reference, beside ref.exr (default ref_b.exr; \"\": none)")
         .defaultval(second_reference_name);
+    ap.arg("--bands")
+        .help("Score the spectral bands (S0.*) of the images as they are (denoised outputs, the noisy input) "
+              "against the spectral --ref: band MSE, relative MSE, spectral angle, the RGB of the bands, their "
+              "agreement with the image's own RGB, negative values, an emission line's height")
+        .store_true();
     ap.arg("--per-scene").dest("per_scene").help("A table per scene and spp, not only per spp").store_true();
     ap.arg("--format FMT").help("md, csv or json").defaultval("md");
     ap.arg("-o FILE").dest("output").help("Write the table to FILE instead of stdout").defaultval("");
@@ -78,6 +85,18 @@ int run_eval(const std::vector<std::string>& args)
     const std::string format = ap["format"].get();
     if (format != "md" && format != "csv" && format != "json")
         SPECDEN_ERROR("eval: unknown format \"", format, "\" (expected md, csv or json)");
+    if (ap["bands"].get<int>() != 0) {
+        if (ref.empty()) SPECDEN_ERROR("eval --bands: give the spectral reference with --ref REF.exr");
+        const std::string text = format_band_eval(evaluate_bands(noisy, ref, ref_b), format);
+        const std::string output = ap["output"].get();
+        if (output.empty()) {
+            std::fputs(text.c_str(), stdout);
+        } else {
+            core::write_file_atomically(output, text);
+            std::printf("specden eval: wrote %s\n", output.c_str());
+        }
+        return 0;
+    }
 
     std::vector<EvalCase> cases;
     if (!datasets.empty()) {

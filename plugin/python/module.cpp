@@ -10,7 +10,10 @@
 #include <pybind11/stl.h>
 
 #include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/strutil.h>
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 #include <string>
 
@@ -82,9 +85,12 @@ Wrapped wrap(py::array a, const char* name, std::initializer_list<int> channels,
 specden::Options options_from(const std::string& mode, const std::string& precision, float exposure,
                               int max_memory_mb, const std::optional<std::string>& model,
                               const std::optional<std::string>& mc_model, const std::optional<bool>& symmetric,
-                              const std::optional<bool>& anchor)
+                              const std::optional<bool>& anchor, const std::string& spectral = "shared",
+                              bool band_match = true)
 {
     specden::Options o;
+    o.spectral = spectral;
+    o.spectral_match = band_match;
     o.mode = mode;
     o.precision = precision;
     o.exposure = exposure;
@@ -104,15 +110,53 @@ public:
         if (!m_denoiser.ok()) throw specden_error(m_denoiser.error());
     }
 
-    py::array_t<float> run(const py::array& color, const std::optional<py::array>& albedo,
-                           const std::optional<py::array>& normal, const std::optional<py::array>& depth,
-                           const std::optional<py::array>& variance, int spp, const py::object& progress,
-                           const std::optional<py::array>& previous = std::nullopt,
-                           const std::optional<py::array>& motion = std::nullopt)
+    py::object run(const py::array& color, const std::optional<py::array>& albedo,
+                   const std::optional<py::array>& normal, const std::optional<py::array>& depth,
+                   const std::optional<py::array>& variance, int spp, const py::object& progress,
+                   const std::optional<py::array>& previous = std::nullopt,
+                   const std::optional<py::array>& motion = std::nullopt,
+                   const std::optional<py::array>& bands = std::nullopt,
+                   const std::optional<std::vector<double>>& wavelengths = std::nullopt)
     {
         const Wrapped wrapped_color = wrap(color, "color", {3, 4}, -1, -1);
-        const OIIO::ImageBuf& src = wrapped_color.image;
-        const int h = int(color.shape(0)), w = int(color.shape(1)), nc = src.spec().nchannels;
+        const int h = int(color.shape(0)), w = int(color.shape(1)), nc = wrapped_color.image.spec().nchannels;
+        // A spectral image: the colour and the bands in one image of the spectral layout
+        // (S0.<wavelength>nm channels after R, G, B), the library's own input.
+        OIIO::ImageBuf spectral_image;
+        int nbands = 0;
+        if (bands.has_value() != wavelengths.has_value())
+            throw py::value_error(bands ? "bands needs wavelengths: one per band, in nm"
+                                        : "wavelengths are for bands: give bands (H x W x N) too");
+        if (bands) {
+            if (bands->ndim() != 3 || bands->shape(0) != h || bands->shape(1) != w)
+                throw py::value_error("bands: expected H x W x N matching the colour image's " + std::to_string(h) +
+                                      " x " + std::to_string(w) + ", got shape " + shape_of(*bands));
+            nbands = int(bands->shape(2));
+            if (nbands < 1 || size_t(nbands) != wavelengths->size())
+                throw py::value_error("bands: " + std::to_string(nbands) + " bands and " +
+                                      std::to_string(wavelengths->size()) + " wavelengths");
+            pixel_type(*bands, "bands");
+            std::vector<std::string> names{"R", "G", "B"};
+            if (nc == 4) names.emplace_back("A");
+            for (double nm : *wavelengths) {
+                if (!(nm > 0) || !std::isfinite(nm))
+                    throw py::value_error("wavelengths: " + std::to_string(nm) + " is not a wavelength in nm");
+                std::string q = OIIO::Strutil::fmt::format("{:.6g}", nm);
+                std::replace(q.begin(), q.end(), '.', ',');  // a '.' would start a layer
+                names.push_back("S0." + q + "nm");
+            }
+            OIIO::ImageSpec spec(w, h, nc + nbands, OIIO::TypeDesc::FLOAT);
+            spec.channelnames = names;
+            if (nc == 4) spec.alpha_channel = 3;
+            spec.attribute("spectralLayoutVersion", "1.0");
+            spectral_image.reset(spec);
+            const py::array b = py::module_::import("numpy").attr("ascontiguousarray")(*bands, "float32");
+            wrapped_color.image.get_pixels(OIIO::ROI(0, w, 0, h, 0, 1, 0, nc), OIIO::TypeDesc::FLOAT,
+                                           spectral_image.localpixels(), sizeof(float) * (nc + nbands),
+                                           sizeof(float) * (nc + nbands) * w);
+            spectral_image.set_pixels(OIIO::ROI(0, w, 0, h, 0, 1, nc, nc + nbands), OIIO::TypeDesc::FLOAT, b.data());
+        }
+        const OIIO::ImageBuf& src = bands ? spectral_image : wrapped_color.image;
         specden::Aux aux;
         std::vector<py::array> keep;  // copies of channel-planar inputs, alive for the run
         auto take = [&](const std::optional<py::array>& a, const char* name, std::initializer_list<int> channels,
@@ -198,7 +242,11 @@ public:
                 src.get_pixels(OIIO::ROI(0, w, 0, h, 0, 1, 3, 4), OIIO::TypeDesc::FLOAT,
                                static_cast<float*>(info.ptr) + 3, sizeof(float) * nc, sizeof(float) * nc * w);
         }
-        return out;
+        if (!bands) return std::move(out);
+        py::array_t<float> denoised_bands({py::ssize_t(h), py::ssize_t(w), py::ssize_t(nbands)});
+        dst.get_pixels(OIIO::ROI(0, w, 0, h, 0, 1, nc, nc + nbands), OIIO::TypeDesc::FLOAT,
+                       denoised_bands.request().ptr);
+        return py::make_tuple(out, denoised_bands);
     }
 
     std::vector<std::string> inputs() const { return m_denoiser.inputs(); }
@@ -241,18 +289,22 @@ PYBIND11_MODULE(specden, m)
         .def(py::init([](const std::string& mode, const std::string& precision, float exposure,
                          int max_memory_mb, const std::optional<std::string>& model,
                          const std::optional<std::string>& mc_model, const std::optional<bool>& symmetric,
-                         const std::optional<bool>& anchor) {
-                 return std::make_unique<PyDenoiser>(
-                     options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric, anchor));
+                         const std::optional<bool>& anchor, const std::string& spectral, bool band_match) {
+                 return std::make_unique<PyDenoiser>(options_from(mode, precision, exposure, max_memory_mb, model,
+                                                                  mc_model, symmetric, anchor, spectral, band_match));
              }),
              py::kw_only(), py::arg("mode") = "single", py::arg("precision") = "auto", py::arg("exposure") = 0.f,
              py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(), py::arg("mc_model") = py::none(),
-             py::arg("symmetric") = py::none(), py::arg("anchor") = py::none())
+             py::arg("symmetric") = py::none(), py::arg("anchor") = py::none(), py::arg("spectral") = "shared",
+             py::arg("band_match") = true)
         .def("run", &PyDenoiser::run, py::arg("color"), py::arg("albedo") = py::none(),
              py::arg("normal") = py::none(), py::arg("depth") = py::none(), py::kw_only(),
              py::arg("variance") = py::none(), py::arg("spp") = 0, py::arg("progress") = py::none(),
-             py::arg("previous") = py::none(), py::arg("motion") = py::none(),
+             py::arg("previous") = py::none(), py::arg("motion") = py::none(), py::arg("bands") = py::none(),
+             py::arg("wavelengths") = py::none(),
              "Denoises H x W x 3 (or x 4, alpha passed through) colour; returns a new float32 array.\n"
+             "A spectral image: bands (H x W x N emissive bands) and wavelengths (N, in nm) are denoised too,\n"
+             "and (colour, bands) is returned, the bands held to the colour through the CIE 1931 observer.\n"
              "A frame of a sequence: previous (the array run() returned for the frame before) and motion\n"
              "(H x W x 2: pixels to where each point was in the previous frame, y down; or H x W x 4, Blender's\n"
              "Vector pass) blend the previous output, warped, into this frame: no shimmer from frame to frame.")
@@ -263,15 +315,38 @@ PYBIND11_MODULE(specden, m)
                                "Those of inputs that a frame cannot do without (none in the default mode).");
 
     m.def(
+        "spectral_channels",
+        [](const std::vector<std::string>& names) {
+            OIIO::ImageSpec spec(1, 1, int(names.size()), OIIO::TypeDesc::FLOAT);
+            spec.channelnames = names;
+            std::vector<std::pair<int, double>> out;
+            try {
+                for (const specden::SpectralChannel& c : specden::spectral_channels(spec))
+                    out.emplace_back(c.channel, c.wavelength_nm);
+            } catch (const std::exception& e) {
+                PyErr_SetString(PyDenoiser::error_type.ptr(), e.what());
+                throw py::error_already_set();
+            }
+            return out;
+        },
+        py::arg("channel_names"),
+        "The emissive bands (S0.*) among an image's channel names, e.g. OpenImageIO's spec.channelnames:\n"
+        "a list of (channel index, wavelength in nm) by increasing wavelength; empty for an RGB image.\n"
+        "A malformed band name or a repeated wavelength raises specden.Error.");
+
+    m.def(
         "denoise",
         [](const py::array& color, const std::optional<py::array>& albedo, const std::optional<py::array>& normal,
            const std::optional<py::array>& depth, const std::optional<py::array>& variance, int spp,
            const std::string& mode, const std::string& precision, float exposure, int max_memory_mb,
            const std::optional<std::string>& model, const std::optional<std::string>& mc_model,
            const std::optional<bool>& symmetric, const std::optional<bool>& anchor, const py::object& progress,
-           const std::optional<py::array>& previous, const std::optional<py::array>& motion) {
-            PyDenoiser d(options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric, anchor));
-            return d.run(color, albedo, normal, depth, variance, spp, progress, previous, motion);
+           const std::optional<py::array>& previous, const std::optional<py::array>& motion,
+           const std::optional<py::array>& bands, const std::optional<std::vector<double>>& wavelengths,
+           const std::string& spectral, bool band_match) {
+            PyDenoiser d(options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric, anchor,
+                                      spectral, band_match));
+            return d.run(color, albedo, normal, depth, variance, spp, progress, previous, motion, bands, wavelengths);
         },
         py::arg("color"), py::arg("albedo") = py::none(), py::arg("normal") = py::none(),
         py::arg("depth") = py::none(), py::kw_only(), py::arg("variance") = py::none(), py::arg("spp") = 0,
@@ -279,10 +354,15 @@ PYBIND11_MODULE(specden, m)
         py::arg("exposure") = 0.f, py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(),
         py::arg("mc_model") = py::none(), py::arg("symmetric") = py::none(), py::arg("anchor") = py::none(),
         py::arg("progress") = py::none(), py::arg("previous") = py::none(), py::arg("motion") = py::none(),
+        py::arg("bands") = py::none(), py::arg("wavelengths") = py::none(), py::arg("spectral") = "shared",
+        py::arg("band_match") = true,
         "Denoises colour (H x W x 3 or x 4; float16, float32 or float64; any strides) with optional albedo,\n"
         "normal (H x W x 3) and depth (H x W or H x W x 1); variance (H x W x 3, per sample, with spp) picks\n"
         "the model with the variance feature where one is installed. Returns a float32 array of colour's shape.\n"
         "symmetric and anchor (None: the mode's default) are the command's :symmetric= and :anchor=.\n"
         "progress(network, done, total) is called after each tile; returning False cancels (specden.Cancelled).\n"
-        "previous and motion: a frame of a sequence (see Denoiser.run).");
+        "previous and motion: a frame of a sequence (see Denoiser.run).\n"
+        "bands (H x W x N) and wavelengths (N, nm): a spectral image's emissive bands, denoised too; then\n"
+        "(colour, bands) is returned. spectral: 'shared' (default), 'per-band' or 'off'; band_match: hold the\n"
+        "bands to the denoised colour through the CIE 1931 observer.");
 }

@@ -260,3 +260,44 @@ def test_a_sequence_blends_the_previous_output_along_the_motion():
         d.run(colour[1], previous=first, motion=np.zeros(colour[1].shape[:2] + (3,), np.float32))
     with pytest.raises(ValueError, match="previous: shape"):
         d.run(colour[1], previous=first[:32], motion=motion)
+
+
+SPECTRAL = os.path.join(DATA, "pbrt_spectral48_spp0016.exr")
+SPECTRAL_GBUFFER = os.path.join(DATA, "pbrt_spectral48_gbuffer.exr")
+
+
+def test_spectral_bands_are_denoised_with_their_wavelengths_like_the_command():
+    buf = oiio.ImageBuf(SPECTRAL)
+    names = list(buf.spec().channelnames)
+    bands = specden.spectral_channels(names)
+    assert len(bands) == 16
+    assert bands[0][1] == pytest.approx(374.688) and bands[-1][1] == pytest.approx(815.312)
+    assert specden.spectral_channels(["R", "G", "B"]) == []
+    with pytest.raises(specden.Error, match="S0.4x0nm"):
+        specden.spectral_channels(["R", "S0.4x0nm"])
+    px = buf.get_pixels(oiio.FLOAT)
+    g = oiio.ImageBuf(SPECTRAL_GBUFFER).get_pixels(oiio.FLOAT)
+    gnames = list(oiio.ImageBuf(SPECTRAL_GBUFFER).spec().channelnames)
+    aux = dict(albedo=g[..., [gnames.index("Albedo." + c) for c in "RGB"]],
+               normal=g[..., [gnames.index("Ns." + c) for c in "XYZ"]], depth=g[..., gnames.index("P.Z")])
+    idx = [c for c, _ in bands]
+    rgb, out = specden.denoise(px[..., :3], **aux, bands=px[..., idx], wavelengths=[w for _, w in bands])
+    assert rgb.shape == (48, 48, 3) and out.shape == (48, 48, 16) and out.dtype == np.float32
+    assert out.min() >= 0
+    assert not np.array_equal(out, px[..., idx])
+    # The command on the file gives the same bands (to its half-float output).
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "out.exr")
+        env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+        subprocess.run([CLI, SPECTRAL, "--albedo", SPECTRAL_GBUFFER, "--normal", SPECTRAL_GBUFFER, "--depth",
+                        SPECTRAL_GBUFFER, "--denoise", "-o:datatype=float", path], check=True, capture_output=True, env=env)
+        written = oiio.ImageBuf(path).get_pixels(oiio.FLOAT)[..., idx]
+    np.testing.assert_allclose(out, written, rtol=1e-4, atol=1e-6)
+    off = specden.denoise(px[..., :3], bands=px[..., idx], wavelengths=[w for _, w in bands], spectral="off")[1]
+    np.testing.assert_array_equal(off, px[..., idx])
+    with pytest.raises(ValueError, match="wavelengths"):
+        specden.denoise(px[..., :3], bands=px[..., idx])
+    with pytest.raises(ValueError, match="16 bands and 15 wavelengths"):
+        specden.denoise(px[..., :3], bands=px[..., idx], wavelengths=[w for _, w in bands][:15])
+    with pytest.raises(specden.Error, match="spectral 'wide'"):
+        specden.denoise(px[..., :3], bands=px[..., idx], wavelengths=[w for _, w in bands], spectral="wide")

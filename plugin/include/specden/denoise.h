@@ -118,6 +118,15 @@ struct Options {
     /// Use Aux::previous where it is given (a frame of a sequence); false: every frame
     /// runs as a still.
     bool temporal = true;
+    /// A spectral image's emissive bands (the OpenEXR spectral layout, pbrt-v4's spectral
+    /// film): "shared" (default: one set of weights for every band, from the denoised RGB
+    /// and the AOVs), "per-band" (each band its own, from a whitened summary of the bands),
+    /// or "off" (they pass through as they came, and disagree with the denoised RGB).
+    std::string spectral = "shared";
+    /// Hold the denoised bands, per pixel, to the denoised RGB through the CIE 1931
+    /// observer (the renderer's own difference between the two is kept), so the two outputs
+    /// tell one story.
+    bool spectral_match = true;
     /// Progress and cancellation for every run (see Progress).
     Progress progress;
 };
@@ -144,6 +153,17 @@ bool denoise(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& aux = 
              Report* report = nullptr);
 OIIO::ImageBuf denoise(const OIIO::ImageBuf& color, const Aux& aux = {}, const Options& opt = {},
                        OIIO::ROI roi = {}, int nthreads = 0, Report* report = nullptr);
+
+/// An emissive band of a spectral image (the OpenEXR spectral layout of Fichet et al. 2021,
+/// pbrt-v4's spectral film): its channel and its wavelength.
+struct SpectralChannel {
+    int channel = -1;
+    double wavelength_nm = 0;
+};
+/// The S0 bands of `spec` by increasing wavelength; empty for an RGB image. denoise()
+/// denoises them with the RGB (Options::spectral). Throws specden::Error (a
+/// std::runtime_error) naming the channel for a malformed name or a repeated wavelength.
+std::vector<SpectralChannel> spectral_channels(const OIIO::ImageSpec& spec);
 
 /// Path of a shipped model by name ("srd", "mc"): $SPECDEN_MODELS, then the install
 /// location, then the source tree. Returns the first that exists, else the install path.

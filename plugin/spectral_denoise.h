@@ -1,0 +1,67 @@
+// SPDX-License-Identifier: Apache-2.0
+// Denoising a spectral image's emissive bands (the OpenEXR spectral layout) after its
+// RGB: the bands are filtered with a guide the band noise does not reach, then held, per
+// pixel, to the denoised RGB through the CIE 1931 observer, so the two outputs agree.
+#pragma once
+
+#include "plugin/prepare.h"
+#include "plugin/spectral_layout.h"
+
+#include <OpenImageIO/imagebuf.h>
+
+#include <string>
+#include <vector>
+
+namespace specden {
+
+struct BandOptions {
+    /// "shared" (one set of weights for every band, from the denoised RGB and the AOVs),
+    /// "per-band" (each band its own weights, from a whitened summary of all bands, the AOVs
+    /// and its own values) or "off" (the bands pass through as they came).
+    std::string method = "shared";
+    /// Hold the filtered bands to the denoised RGB (band_integration.h).
+    bool match_rgb = true;
+    /// Bound on the match's change of a spectrum's shape (the x-bar and z-bar coefficients of
+    /// its log-gain; luminance is always matched). Where the denoised RGB is out of the bands'
+    /// reach (an out-of-gamut RGB that the network did not keep), a free shape would take the
+    /// RGB's error into every band: 0.5 kept the band error lowest on the validation scenes
+    /// (0: luminance only; 8: nearly free).
+    double max_tilt = 0.5;
+    int max_memory_mb = 1024;  ///< the filter's scratch; it sets the strip height
+    int threads = 0;
+};
+
+struct DenoisedBands {
+    /// One plane (roi width x height) per band of the layout, in the layout's order.
+    std::vector<float> planes;
+    /// "spectral: ..." for the run's report.
+    std::string summary;
+};
+
+/// The bands of `color` over `p.roi`, denoised with `rgb` (packed, roi-sized, the run's
+/// result) as guide and integration target. Throws specden::Error for a bad method.
+DenoisedBands denoise_bands(const OIIO::ImageBuf& color, const SpectralLayout& layout, const Prepared& p,
+                            const std::vector<float>& rgb, const BandOptions& opt);
+
+/// Writes the planes over the layout's band channels of `image` within `roi`.
+void set_bands(OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi, const std::vector<float>& planes);
+
+/// The layout's band planes of `image` over `roi` (non-finite values as they are).
+std::vector<float> band_planes(const OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi);
+
+/// The 3 x n weights taking the layout's bands of `image` to its RGB, and the scale they
+/// carry: the image's chromaticities (Rec.709 without the attribute) and the observer,
+/// scaled so that the bands' luminance over the image is its RGB's (`calibrated` false
+/// and pbrt-v4's scale where there is too little light to tell).
+struct BandWeights {
+    std::vector<double> weights;
+    /// The scale against pbrt-v4's (bands are radiance times cie1931_y_integral): ~1 for
+    /// its renders.
+    double scale_vs_pbrt = 1;
+    bool calibrated = false;
+    double luminance[3] = {0.2126, 0.7152, 0.0722};
+};
+BandWeights band_weights(const OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi,
+                         const std::vector<float>& band_planes, const std::vector<float>& rgb_packed);
+
+}  // namespace specden
