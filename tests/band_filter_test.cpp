@@ -274,5 +274,17 @@ TEST_CASE("band match: a scaled target scales the bands, any reachable one is me
     const std::vector<double> r1 = rgb(1);
     for (int c = 0; c < 3; ++c) CHECK(r1[c] == doctest::Approx(target[3 + c]).epsilon(1e-3));
     CHECK(p[size_t(7) * n + 2] == doctest::Approx(1.6).epsilon(1e-3));
+    // A bounded shape: the bluer target is not met, its luminance is.
+    std::vector<float> q(size_t(bands) * n, 0.f);
+    for (int i = 0; i < bands; ++i) q[size_t(i) * n] = ill[i];
+    std::vector<float> blue = {float(0.5 * r0[0]), float(r0[1]), float(3 * r0[2])};
+    blue.resize(3 * n, 0.f);
+    const core::BandMatchStats b = core::match_bands_to_rgb({q.data(), bands, n, 1}, w, basis, blue.data(), lum, 0, 0.1);
+    CHECK(b.luminance_error_after < 1e-6);
+    double y = 0, yt = lum[0] * blue[0] + lum[1] * blue[1] + lum[2] * blue[2];
+    for (int i = 0; i < bands; ++i)
+        for (int c = 0; c < 3; ++c) y += lum[c] * w[size_t(c) * bands + i] * q[size_t(i) * n];
+    CHECK(y == doctest::Approx(yt).epsilon(1e-6));
+    CHECK(q[size_t(15) * n] / q[0] == doctest::Approx(ill[15] / ill[0]).epsilon(0.5));  // the shape moved little
     CHECK_THROWS(core::match_bands_to_rgb({p.data(), bands, n, 1}, std::vector<double>(5), basis, target.data(), lum));
 }

@@ -16,8 +16,19 @@ namespace {
 
 constexpr float spline[5] = {1.f / 16, 1.f / 4, 3.f / 8, 1.f / 4, 1.f / 16};
 
+/// (1 + d/8)^-8: e^-d's shape (the same value and slope at 0, within 0.035 of it everywhere)
+/// with a slightly heavier tail, in a division and three multiplications that vectorise,
+/// where std::exp would be a call per tap.
+inline float falloff(float d)
+{
+    float r = 1.f / (1.f + 0.125f * d);
+    r *= r;
+    r *= r;
+    return r * r;
+}
+
 /// The guide as planes of pre-scaled features over the whole image: the edge-stopping
-/// weight of two pixels is exp(-(sum of squared feature differences + the depth term)).
+/// weight of two pixels is falloff(sum of squared feature differences + the depth term).
 struct Features {
     int width = 0, height = 0, count = 0;
     std::vector<float> planes;  // count planes
@@ -118,20 +129,27 @@ void level(const float* src, float* dst, int count, int own, int width, int rows
                     const float hk = spline[dx + 2] * spline[dy + 2];
                     const int r2 = dx * dx + dy * dy;
                     const float inv_dist2 = r2 ? 1.f / (float(step) * step * r2) : 0.f;
+                    // Feature by feature over the row, so that each loop is one vector pass.
                     std::fill(w.begin(), w.end(), 0.f);
-                    for (int x = x0; x < x1; ++x) {
-                        float d = 0;
-                        for (int k = 0; k < f.count; ++k) {
-                            const float* p = f.plane(k);
-                            const float e = p[frow + x] - p[fqrow + x + off];
-                            d += e * e;
+                    float* d = wo.data();
+                    std::fill(d + x0, d + x1, 0.f);
+                    for (int k = 0; k < f.count; ++k) {
+                        const float* p = f.plane(k) + frow;
+                        const float* pq = f.plane(k) + fqrow + off;
+                        for (int x = x0; x < x1; ++x) {
+                            const float e = p[x] - pq[x];
+                            d[x] += e * e;
                         }
-                        if (!f.depth.empty()) {
-                            const float e = f.depth[frow + x] - f.depth[fqrow + x + off];
-                            d += e * e * inv_dist2;
-                        }
-                        w[x] = hk * std::exp(-d);
                     }
+                    if (!f.depth.empty()) {
+                        const float* p = f.depth.data() + frow;
+                        const float* pq = f.depth.data() + fqrow + off;
+                        for (int x = x0; x < x1; ++x) {
+                            const float e = p[x] - pq[x];
+                            d[x] += e * e * inv_dist2;
+                        }
+                    }
+                    for (int x = x0; x < x1; ++x) w[x] = hk * falloff(d[x]);
                     float* guide_sum = sums.data() + size_t(own) * width;
                     for (int x = x0; x < x1; ++x) guide_sum[x] += w[x];
                     for (int c = 0; c < count; ++c) {
@@ -142,7 +160,7 @@ void level(const float* src, float* dst, int count, int own, int width, int rows
                             float* sum = sums.data() + size_t(c) * width;
                             for (int x = x0; x < x1; ++x) {
                                 const float e = (s[x] - q[x]) / (std::fabs(s[x]) + std::fabs(q[x]) + 1e-20f);
-                                const float v = w[x] * std::exp(-e * e * inv_band);
+                                const float v = w[x] * falloff(e * e * inv_band);
                                 sum[x] += v;
                                 a[x] += v * q[x];
                             }

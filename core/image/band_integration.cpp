@@ -78,7 +78,7 @@ BandMatchStats match_bands_to_rgb(const Planes& bands, const std::vector<double>
             auto evaluate = [&](const double cc[3], double r[3]) {
                 for (int i = 0; i < n; ++i) {
                     const double e = basis[3 * i] * cc[0] + basis[3 * i + 1] * cc[1] + basis[3 * i + 2] * cc[2];
-                    g[i] = b[i] * std::exp(std::clamp(e, -30.0, 30.0));
+                    g[i] = b[i] * double(std::exp(float(std::clamp(e, -30.0, 30.0))));
                 }
                 double v[3];
                 rgb_of(g, v);
@@ -91,7 +91,7 @@ BandMatchStats match_bands_to_rgb(const Planes& bands, const std::vector<double>
             };
             double r[3];
             double err = evaluate(c, r);
-            for (int it = 0; it < 20 && err > 1e-12; ++it) {
+            for (int it = 0; it < 8 && err > 1e-8; ++it) {
                 // J[k][j] = sum_i w[k i] g_i basis[i j] / yt, with g at the current c.
                 double jac[9] = {0};
                 for (int k = 0; k < 3; ++k)
@@ -110,7 +110,7 @@ BandMatchStats match_bands_to_rgb(const Planes& bands, const std::vector<double>
                     }
                 }
                 bool stepped = false;
-                for (int tries = 0; tries < 8 && !stepped; ++tries) {
+                for (int tries = 0; tries < 3 && !stepped; ++tries) {
                     double m[9];
                     for (int k = 0; k < 9; ++k) m[k] = jtj[k];
                     for (int k = 0; k < 3; ++k) m[4 * k] += mu * (jtj[4 * k] + 1e-9);
@@ -128,6 +128,9 @@ BandMatchStats match_bands_to_rgb(const Planes& bands, const std::vector<double>
                             c[k] = trial[k];
                             r[k] = rt[k];
                         }
+                        // A bound reached: the fit stops gaining; its last percent is not worth
+                        // the iterations (luminance is met exactly below).
+                        if (e > 0.99 * err) it = 8;
                         err = e;
                         mu = std::max(mu * 0.3, 1e-9);
                         stepped = true;
@@ -141,7 +144,15 @@ BandMatchStats match_bands_to_rgb(const Planes& bands, const std::vector<double>
             evaluate(c, r);
             double v[3];
             rgb_of(g, v);
-            const double ya = luminance[0] * v[0] + luminance[1] * v[1] + luminance[2] * v[2];
+            double ya = luminance[0] * v[0] + luminance[1] * v[1] + luminance[2] * v[2];
+            // A bounded shape leaves some of the RGB unmet: luminance is then met by a constant
+            // gain, within a factor 2 of the fit's (further, and the RGB asks for what the bands
+            // do not hold: a firefly of the network's at a light's edge).
+            if (ya > 0) {
+                const double k = std::clamp(yt / ya, 0.5, 2.0);
+                for (int i = 0; i < n; ++i) g[i] *= k;
+                ya *= k;
+            }
             after += std::fabs(ya - yt) / yt;
             for (int i = 0; i < n; ++i) bands.plane(i)[p] = float(g[i]);
             ++matched;
