@@ -10,3 +10,6 @@ target_link_libraries(bench_training PRIVATE specden_core)
 
 add_executable(bench_frame bench_frame.cpp)
 target_link_libraries(bench_frame PRIVATE specden)
+
+add_executable(bench_spectral bench_spectral.cpp)
+target_link_libraries(bench_spectral PRIVATE specden)

@@ -58,6 +58,18 @@ ocio::Chromaticities chromaticities_of(const OIIO::ImageSpec& spec)
 
 }  // namespace
 
+std::vector<double> spectral_rgb_weights(const std::vector<double>& wavelengths_nm, const OIIO::ImageSpec* spec)
+{
+    for (size_t i = 0; i < wavelengths_nm.size(); ++i)
+        if (!(wavelengths_nm[i] > 0) || (i && !(wavelengths_nm[i] > wavelengths_nm[i - 1])))
+            SPECDEN_ERROR("spectral_rgb_weights: wavelengths must be positive and increasing (", wavelengths_nm[i],
+                          " nm at ", i, ")");
+    const ocio::Chromaticities c = spec ? chromaticities_of(*spec) : ocio::rec709_chromaticities();
+    std::vector<double> w = ocio::band_rgb_weights(wavelengths_nm, ocio::rgb_from_xyz(c));
+    for (double& v : w) v /= ocio::cie1931_y_integral;
+    return w;
+}
+
 std::vector<float> band_planes(const OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi)
 {
     const size_t plane = size_t(roi.width()) * roi.height();
@@ -169,11 +181,19 @@ DenoisedBands denoise_bands(const OIIO::ImageBuf& color, const SpectralLayout& l
     core::BandFilterOptions fo;
     fo.threads = opt.threads;
     const int radius = core::band_filter_radius(fo.levels);
-    // Two strips of every plane, and the overlap: within a quarter of the memory cap.
+    // Working memory: the planes in and out (whole frame: the match needs every band of a
+    // pixel), and two strips of every plane with their overlap, sized to fit what the cap
+    // leaves (at least 16 rows: a cap below the planes themselves is exceeded, and said).
+    const double plane_bytes = double(pixels) * sizeof(float);
+    const double whole = 2.0 * planes * plane_bytes;
     const double bytes_per_row = 2.0 * planes * w * sizeof(float);
-    const long long budget = (long long)(opt.max_memory_mb) * 1024 * 1024 / 4;
-    const int rows = int(std::max(16.0, budget / bytes_per_row - 2 * radius));
+    const double cap = double(opt.max_memory_mb) * 1024 * 1024;
+    const int rows = int(std::max(16.0, (cap - whole) / bytes_per_row - 2 * radius));
     fo.strip_rows = rows >= h ? 0 : rows;
+    const int strip_rows = fo.strip_rows ? fo.strip_rows : h;
+    const int strips = (h + strip_rows - 1) / strip_rows;
+    const double working_mb =
+        (whole + bytes_per_row * std::min(h, strip_rows + 2 * radius)) / (1024.0 * 1024.0);
     std::vector<float> guide_rgb(rgb);
     for (float& v : guide_rgb)
         if (!std::isfinite(v)) v = 0;
@@ -200,7 +220,10 @@ DenoisedBands denoise_bands(const OIIO::ImageBuf& color, const SpectralLayout& l
     in.clear();
     in.shrink_to_fit();
 
-    std::string s = "spectral: " + layout.summary() + "; bands denoised (" + opt.method + " weights";
+    std::string s = "spectral: " + layout.summary() + "; bands denoised (" + opt.method + " weights, " +
+                    OIIO::Strutil::fmt::format("{} strip{}, {:.0f} MiB of working memory{}", strips,
+                                               strips == 1 ? "" : "s", working_mb,
+                                               working_mb > opt.max_memory_mb ? ", over the cap" : "");
     if (opt.match_rgb) {
         std::vector<float> target(pixels * 3);
         for (size_t q = 0; q < pixels; ++q)

@@ -24,9 +24,10 @@ struct BandOptions {
     /// Bound on the match's change of a spectrum's shape (the x-bar and z-bar coefficients of
     /// its log-gain; luminance is always matched). Where the denoised RGB is out of the bands'
     /// reach (an out-of-gamut RGB that the network did not keep), a free shape would take the
-    /// RGB's error into every band: 0.5 kept the band error lowest on the validation scenes
+    /// RGB's error into every band. 0.25 on the validation scenes: band relMSE 0.024 of the
+    /// input's at 16 spp (0.031 at 0.5, 0.022 at 0), their luminance 9.5 % from the RGB (8.7 %, 10.5 %)
     /// (0: luminance only; 8: nearly free).
-    double max_tilt = 0.5;
+    double max_tilt = 0.25;
     int max_memory_mb = 1024;  ///< the filter's scratch; it sets the strip height
     int threads = 0;
 };

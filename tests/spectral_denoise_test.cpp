@@ -70,7 +70,8 @@ TEST_CASE("spectral denoise: the bands of a pbrt-v4 spectral render come out cle
     Report report;
     REQUIRE_MESSAGE(denoise(out, noisy, gbuffer_aux(), {}, {}, 0, &report), out.geterror());
     CHECK(report.summary.find("spectral: 16 emissive bands (S0) from 374.7 to 815.3 nm") != std::string::npos);
-    CHECK(report.summary.find("bands denoised (shared weights), held to the denoised RGB") != std::string::npos);
+    CHECK(report.summary.find("bands denoised (shared weights, 1 strip") != std::string::npos);
+    CHECK(report.summary.find("held to the denoised RGB: luminance") != std::string::npos);
     CHECK(std::any_of(report.stage_seconds.begin(), report.stage_seconds.end(),
                       [](const auto& s) { return s.first == "spectral"; }));
     const std::vector<float> n = bands_of(noisy), o = bands_of(out), r = bands_of(ref);

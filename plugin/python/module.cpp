@@ -335,6 +335,25 @@ PYBIND11_MODULE(specden, m)
         "A malformed band name or a repeated wavelength raises specden.Error.");
 
     m.def(
+        "spectral_rgb_weights",
+        [](const std::vector<double>& wavelengths) {
+            std::vector<double> w;
+            try {
+                w = specden::spectral_rgb_weights(wavelengths);
+            } catch (const std::exception& e) {
+                PyErr_SetString(PyDenoiser::error_type.ptr(), e.what());
+                throw py::error_already_set();
+            }
+            const py::ssize_t n = py::ssize_t(wavelengths.size());
+            py::array_t<double> out({py::ssize_t(3), n});
+            std::copy(w.begin(), w.end(), out.mutable_data());
+            return out;
+        },
+        py::arg("wavelengths"),
+        "3 x N weights taking bands at these wavelengths (nm, increasing) to linear Rec.709 RGB: the CIE 1931\n"
+        "observer over each band's bucket, at pbrt-v4's scale. rgb = bands @ weights.T views a band image.");
+
+    m.def(
         "denoise",
         [](const py::array& color, const std::optional<py::array>& albedo, const std::optional<py::array>& normal,
            const std::optional<py::array>& depth, const std::optional<py::array>& variance, int spp,

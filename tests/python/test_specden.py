@@ -301,3 +301,12 @@ def test_spectral_bands_are_denoised_with_their_wavelengths_like_the_command():
         specden.denoise(px[..., :3], bands=px[..., idx], wavelengths=[w for _, w in bands][:15])
     with pytest.raises(specden.Error, match="spectral 'wide'"):
         specden.denoise(px[..., :3], bands=px[..., idx], wavelengths=[w for _, w in bands], spectral="wide")
+
+
+def test_spectral_rgb_weights_take_a_flat_spectrum_to_illuminant_e_in_rec709():
+    w = specden.spectral_rgb_weights([360 + 470 / 16 * (i + 0.5) for i in range(16)])
+    assert w.shape == (3, 16)
+    # E (equal energy) in linear Rec.709, times the observer's y-bar integral over pbrt's scale.
+    np.testing.assert_allclose(w.sum(axis=1), [1.2049, 0.9484, 0.9086], rtol=3e-3)
+    with pytest.raises(specden.Error, match="increasing"):
+        specden.spectral_rgb_weights([500, 400])

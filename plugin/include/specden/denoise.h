@@ -165,6 +165,14 @@ struct SpectralChannel {
 /// std::runtime_error) naming the channel for a malformed name or a repeated wavelength.
 std::vector<SpectralChannel> spectral_channels(const OIIO::ImageSpec& spec);
 
+/// Row-major 3 x N weights taking bands at `wavelengths_nm` (increasing) to linear RGB:
+/// the CIE 1931 observer over each band's bucket, to the primaries of `spec`'s
+/// chromaticities (Rec.709 without them, or without `spec`), at pbrt-v4's scale (its bands
+/// hold radiance times the observer's y-bar integral). What denoise() holds the bands to,
+/// calibrated there on each image; here for viewing bands and scoring them.
+std::vector<double> spectral_rgb_weights(const std::vector<double>& wavelengths_nm,
+                                         const OIIO::ImageSpec* spec = nullptr);
+
 /// Path of a shipped model by name ("srd", "mc"): $SPECDEN_MODELS, then the install
 /// location, then the source tree. Returns the first that exists, else the install path.
 std::string shipped_model_path(const std::string& name);
