@@ -40,11 +40,16 @@ BandMatchStats match_bands_to_rgb(const Planes& bands, const std::vector<double>
     stats.pixels = pixels;
     if (n == 0 || pixels == 0) return stats;
     if (threads <= 0) threads = omp_get_max_threads();
+    // The weights of each basis function through the observer: wb[j][c][i] = w[c][i] basis[i][j].
+    std::vector<double> wb(size_t(9) * n);
+    for (int j = 0; j < 3; ++j)
+        for (int c = 0; c < 3; ++c)
+            for (int i = 0; i < n; ++i) wb[(size_t(j) * 3 + c) * n + i] = weights[size_t(c) * n + i] * basis[3 * i + j];
     long long matched = 0, unreachable = 0;
     double before = 0, after = 0;
 #pragma omp parallel num_threads(threads) reduction(+ : matched, unreachable, before, after)
     {
-        std::vector<double> b(n), g(n);
+        std::vector<double> b(n);
 #pragma omp for schedule(static)
         for (long long p = 0; p < pixels; ++p) {
             double bsum = 0;
@@ -59,102 +64,47 @@ BandMatchStats match_bands_to_rgb(const Planes& bands, const std::vector<double>
                 ++unreachable;
                 continue;
             }
-            auto rgb_of = [&](const std::vector<double>& v, double out[3]) {
+            // a[c][j]: the RGB c of the bands times basis function j. The gain
+            // a0 (1 + r1 x + r2 z) is linear in (a0, a0 r1, a0 r2): one 3x3 solve.
+            double a[9];
+            for (int j = 0; j < 3; ++j)
                 for (int c = 0; c < 3; ++c) {
-                    double s = 0;
-                    for (int i = 0; i < n; ++i) s += weights[size_t(c) * n + i] * v[i];
-                    out[c] = s;
+                    const double* row = wb.data() + (size_t(j) * 3 + c) * n;
+                    double v = 0;
+                    for (int i = 0; i < n; ++i) v += row[i] * b[i];
+                    a[3 * c + j] = v;
                 }
-            };
-            double f[3];
-            rgb_of(b, f);
-            const double yb = luminance[0] * f[0] + luminance[1] * f[1] + luminance[2] * f[2];
+            const double yb = luminance[0] * a[0] + luminance[1] * a[3] + luminance[2] * a[6];
             before += std::fabs(yb - yt) / yt;
-            // Levenberg-Marquardt on the three log-gain coefficients, in units of the target's
-            // luminance. Start from the constant gain that matches luminance.
-            double c[3] = {yb > 0 ? std::log(yt / yb) : 0.0, 0, 0};
-            c[0] = std::clamp(c[0], -8.0, 8.0);
-            double mu = 1e-3;
-            auto evaluate = [&](const double cc[3], double r[3]) {
-                for (int i = 0; i < n; ++i) {
-                    const double e = basis[3 * i] * cc[0] + basis[3 * i + 1] * cc[1] + basis[3 * i + 2] * cc[2];
-                    g[i] = b[i] * double(std::exp(float(std::clamp(e, -30.0, 30.0))));
-                }
-                double v[3];
-                rgb_of(g, v);
-                double err = 0;
-                for (int k = 0; k < 3; ++k) {
-                    r[k] = (v[k] - t[k]) / yt;
-                    err += r[k] * r[k];
-                }
-                return err;
-            };
-            double r[3];
-            double err = evaluate(c, r);
-            for (int it = 0; it < 8 && err > 1e-8; ++it) {
-                // J[k][j] = sum_i w[k i] g_i basis[i j] / yt, with g at the current c.
-                double jac[9] = {0};
-                for (int k = 0; k < 3; ++k)
-                    for (int i = 0; i < n; ++i) {
-                        const double wg = weights[size_t(k) * n + i] * g[i] / yt;
-                        for (int j = 0; j < 3; ++j) jac[3 * k + j] += wg * basis[3 * i + j];
-                    }
-                double jtj[9], jtr[3];
-                for (int a = 0; a < 3; ++a) {
-                    jtr[a] = 0;
-                    for (int k = 0; k < 3; ++k) jtr[a] -= jac[3 * k + a] * r[k];
-                    for (int bb = 0; bb < 3; ++bb) {
-                        double s = 0;
-                        for (int k = 0; k < 3; ++k) s += jac[3 * k + a] * jac[3 * k + bb];
-                        jtj[3 * a + bb] = s;
-                    }
-                }
-                bool stepped = false;
-                for (int tries = 0; tries < 3 && !stepped; ++tries) {
-                    double m[9];
-                    for (int k = 0; k < 9; ++k) m[k] = jtj[k];
-                    for (int k = 0; k < 3; ++k) m[4 * k] += mu * (jtj[4 * k] + 1e-9);
-                    double d[3];
-                    if (!solve3(m, jtr, d)) {
-                        mu *= 10;
-                        continue;
-                    }
-                    double trial[3], rt[3];
-                    trial[0] = std::clamp(c[0] + d[0], -8.0, 8.0);
-                    for (int k = 1; k < 3; ++k) trial[k] = std::clamp(c[k] + d[k], -max_tilt, max_tilt);
-                    const double e = evaluate(trial, rt);
-                    if (e < err) {
-                        for (int k = 0; k < 3; ++k) {
-                            c[k] = trial[k];
-                            r[k] = rt[k];
-                        }
-                        // A bound reached: the fit stops gaining; its last percent is not worth
-                        // the iterations (luminance is met exactly below).
-                        if (e > 0.99 * err) it = 8;
-                        err = e;
-                        mu = std::max(mu * 0.3, 1e-9);
-                        stepped = true;
-                    } else {
-                        mu *= 10;
-                    }
-                }
-                if (!stepped) break;
-                evaluate(c, r);  // g back at the accepted coefficients for the next Jacobian
+            double r1 = 0, r2 = 0, x[3];
+            double m[9];
+            std::copy(a, a + 9, m);
+            if (solve3(m, t, x) && x[0] > 0) {
+                r1 = std::clamp(x[1] / x[0], -max_tilt, max_tilt);
+                r2 = std::clamp(x[2] / x[0], -max_tilt, max_tilt);
             }
-            evaluate(c, r);
+            // Positive: the gain's shape at least a tenth everywhere there is radiance.
+            double low = 0;
+            for (int i = 0; i < n; ++i)
+                if (b[i] > 0) low = std::min(low, r1 * basis[3 * i + 1] + r2 * basis[3 * i + 2]);
+            if (low < -0.9) {
+                const double shrink = 0.9 / -low;
+                r1 *= shrink;
+                r2 *= shrink;
+            }
+            // The constant: least squares on the RGB, then luminance met within a factor 2 of
+            // that (further, the RGB asks for what the bands do not hold: a firefly of the
+            // network's at a light's edge).
             double v[3];
-            rgb_of(g, v);
-            double ya = luminance[0] * v[0] + luminance[1] * v[1] + luminance[2] * v[2];
-            // A bounded shape leaves some of the RGB unmet: luminance is then met by a constant
-            // gain, within a factor 2 of the fit's (further, and the RGB asks for what the bands
-            // do not hold: a firefly of the network's at a light's edge).
-            if (ya > 0) {
-                const double k = std::clamp(yt / ya, 0.5, 2.0);
-                for (int i = 0; i < n; ++i) g[i] *= k;
-                ya *= k;
-            }
-            after += std::fabs(ya - yt) / yt;
-            for (int i = 0; i < n; ++i) bands.plane(i)[p] = float(g[i]);
+            for (int c = 0; c < 3; ++c) v[c] = a[3 * c] + r1 * a[3 * c + 1] + r2 * a[3 * c + 2];
+            const double vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+            const double yv = luminance[0] * v[0] + luminance[1] * v[1] + luminance[2] * v[2];
+            double a0 = vv > 0 ? (v[0] * t[0] + v[1] * t[1] + v[2] * t[2]) / vv : 0;
+            if (!(a0 > 0)) a0 = yv > 0 ? yt / yv : 1;
+            if (yv > 0) a0 *= std::clamp(yt / (a0 * yv), 0.5, 2.0);
+            after += std::fabs(a0 * yv - yt) / yt;
+            for (int i = 0; i < n; ++i)
+                bands.plane(i)[p] = float(b[i] * a0 * (1 + r1 * basis[3 * i + 1] + r2 * basis[3 * i + 2]));
             ++matched;
         }
     }
