@@ -58,13 +58,8 @@ Features make_features(const BandGuide& g, const BandFilterOptions& opt, int w, 
     if (colour) {
         // Log space: a difference is relative, so a dim region is compared as finely as a
         // bright one. The floor keeps black pixels (and negative, out-of-gamut ones) from
-        // reaching -inf: a thousandth of the image's mean.
-        double mean = 0;
-        if (g.colour_is_log)
-            for (int y = 0; y < h; ++y)
-                for (int x = 0; x < w; ++x)
-                    for (int c = 0; c < colour_channels; ++c) mean += std::max(0.f, g.colour.at(x, y)[c]);
-        const float floor = float(1e-3 * mean / (double(n) * colour_channels) + 1e-12);
+        // reaching -inf.
+        const float floor = g.colour_floor >= 0 ? g.colour_floor : log_floor(g.colour);
         for (int c = 0; c < colour_channels; ++c, ++k)
             for (int y = 0; y < h; ++y)
                 for (int x = 0; x < w; ++x) {
@@ -219,6 +214,16 @@ void filter(const Planes& in, const Planes& out, int own, const BandGuide& guide
 }
 
 }  // namespace
+
+float log_floor(const ImageView& colour)
+{
+    double mean = 0;
+    for (int y = 0; y < colour.height; ++y)
+        for (int x = 0; x < colour.width; ++x)
+            for (int c = 0; c < colour.channels; ++c) mean += std::max(0.f, colour.at(x, y)[c]);
+    const double count = double(colour.width) * colour.height * std::max(1, colour.channels);
+    return float(1e-3 * mean / std::max(1.0, count) + 1e-12);
+}
 
 int band_filter_radius(int levels) { return 2 * ((1 << levels) - 1); }
 

@@ -15,12 +15,14 @@
 
 namespace specden::core {
 
-/// `count` planes of width x height floats, row-major, one after the other.
+/// `count` planes of width x height floats, row-major, each `stride` floats after the one
+/// before (0: width x height, one after the other; more: rows of larger planes).
 struct Planes {
     float* data = nullptr;
     int count = 0, width = 0, height = 0;
+    size_t stride = 0;
     size_t plane_size() const { return size_t(width) * size_t(height); }
-    float* plane(int i) const { return data + size_t(i) * plane_size(); }
+    float* plane(int i) const { return data + size_t(i) * (stride ? stride : plane_size()); }
 };
 
 struct BandFilterOptions {
@@ -55,8 +57,16 @@ struct BandGuide {
     ImageView colour;
     /// Compared as they are, over colour_sigma units (a whitened summary already is).
     bool colour_is_log = true;
+    /// The log's floor (black and negative pixels are compared as this): below 0, a
+    /// thousandth of the view's mean. A caller filtering a frame in strips gives the frame's,
+    /// so that every strip compares alike.
+    float colour_floor = -1;
     ImageView albedo, normal, depth;
 };
+
+/// A thousandth of the mean of `colour`'s non-negative values: BandGuide::colour_floor's
+/// default.
+float log_floor(const ImageView& colour);
 
 /// The support radius in pixels of `levels` levels: what strips (or tiles) must overlap.
 int band_filter_radius(int levels);

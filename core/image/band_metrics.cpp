@@ -112,11 +112,11 @@ BandScores score_bands(const Planes& x, const Planes& a, const Planes* b, const 
         s.consistency = cons_pixels ? cons / double(cons_pixels) : 0;
         // 8x8 blocks (the last ones smaller): luminance sums of the bands and of the RGB.
         const int w = x.width, h = x.height;
-        double sum = 0;
-        long long blocks = 0;
+        double sum = 0, chroma = 0;
+        long long blocks = 0, chroma_blocks = 0;
         for (int by = 0; by < h; by += 8)
             for (int bx = 0; bx < w; bx += 8) {
-                double yb = 0, yr = 0, ya = 0;
+                double yb = 0, yr = 0, ya = 0, cb[3] = {0, 0, 0}, cr[3] = {0, 0, 0};
                 for (int y = by; y < std::min(h, by + 8); ++y)
                     for (int xx = bx; xx < std::min(w, bx + 8); ++xx) {
                         const size_t q = size_t(y) * w + xx;
@@ -125,13 +125,23 @@ BandScores score_bands(const Planes& x, const Planes& a, const Planes* b, const 
                         yb += y_of(v);
                         yr += lum[0] * x_rgb[3 * q] + lum[1] * x_rgb[3 * q + 1] + lum[2] * x_rgb[3 * q + 2];
                         ya += yref[q];
+                        for (int c = 0; c < 3; ++c) {
+                            cb[c] += v[c];
+                            cr[c] += x_rgb[3 * q + c];
+                        }
                     }
                 if (ya > 1e-3 * ymean * 64 && yr > 0) {
                     sum += std::fabs(yb - yr) / yr;
                     ++blocks;
+                    const double sb = cb[0] + cb[1] + cb[2], sr = cr[0] + cr[1] + cr[2];
+                    if (sb > 0 && sr > 0) {
+                        chroma += std::hypot(cb[0] / sb - cr[0] / sr, cb[1] / sb - cr[1] / sr);
+                        ++chroma_blocks;
+                    }
                 }
             }
         s.consistency_blocks = blocks ? sum / double(blocks) : 0;
+        s.chroma_consistency_blocks = chroma_blocks ? chroma / double(chroma_blocks) : 0;
     }
     // The line: the band of the reference's mean spectrum highest over its neighbours' mean.
     if (n >= 3) {

@@ -32,6 +32,9 @@ struct BandScores {
     /// The same over 8x8 blocks' sums: what the pixels' noise leaves of it (the buckets'
     /// discretisation, an RGB the bands cannot reach).
     double consistency_blocks = -1;
+    /// And in colour over the same blocks: the distance between the rg chromaticities
+    /// (R, G over R + G + B) of the bands' RGB and of the image's RGB.
+    double chroma_consistency_blocks = -1;
     long long negative = 0;  ///< band values below 0
     /// The reference's strongest emission line (a band over 1.5x its neighbours' mean over the
     /// image), or -1; and its height over its neighbours, this image's over the reference's.
