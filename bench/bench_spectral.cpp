@@ -122,12 +122,19 @@ int main(int argc, char** argv)
     specden::Options narrow = on, whole = on;
     narrow.max_memory_mb = 512;
     whole.max_memory_mb = 1 << 16;
+    narrow.tile = whole.tile = 384;  // the networks' tiles alike: the same RGB to guide the bands
     specden::Denoiser strips(narrow), one(whole);
     OIIO::ImageBuf dst_strips, dst_one;
     specden::Report r_strips, r_one;
     strips.run(dst_strips, frame64, aux, {}, 0, &r_strips);
     one.run(dst_one, frame64, aux, {}, 0, &r_one);
-    const bool same = OIIO::ImageBufAlgo::compare(dst_strips, dst_one, 0, 0).maxerror == 0;
+    const auto rgb_diff = OIIO::ImageBufAlgo::compare(OIIO::ImageBufAlgo::channels(dst_strips, 3, {0, 1, 2}),
+                                                      OIIO::ImageBufAlgo::channels(dst_one, 3, {0, 1, 2}), 0, 0);
+    const auto all_diff = OIIO::ImageBufAlgo::compare(dst_strips, dst_one, 0, 0);
+    const bool same = all_diff.maxerror == 0;
+    if (!same)
+        std::printf("strips against one: RGB differs by up to %g, bands by up to %g (at %d,%d channel %d)\n",
+                    rgb_diff.maxerror, all_diff.maxerror, all_diff.maxx, all_diff.maxy, all_diff.maxc);
     auto line_of = [](const specden::Report& r) {
         const size_t a = r.summary.find("bands denoised (");
         return a == std::string::npos ? std::string("?") : r.summary.substr(a, r.summary.find(')', a) - a + 1);

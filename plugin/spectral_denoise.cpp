@@ -99,45 +99,59 @@ void set_bands(OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI ro
     }
 }
 
-BandWeights band_weights(const OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi,
-                         const std::vector<float>& planes, const std::vector<float>& rgb)
+BandWeights unscaled_band_weights(const OIIO::ImageSpec& spec, const SpectralLayout& layout)
 {
     BandWeights bw;
-    const ocio::Chromaticities chroma = chromaticities_of(image.spec());
+    const ocio::Chromaticities chroma = chromaticities_of(spec);
     const auto to_xyz = ocio::xyz_from_rgb(chroma);
     for (int c = 0; c < 3; ++c) bw.luminance[c] = to_xyz[3 + c];
-    const std::vector<double> centres = centres_of(layout);
-    std::vector<double> w = ocio::band_rgb_weights(centres, ocio::rgb_from_xyz(chroma));
-    const size_t n = centres.size(), pixels = size_t(roi.width()) * roi.height();
-    // pbrt-v4's scale: its bands hold radiance times cie1931_y_integral (its lights are
-    // specified photometrically), and its RGB is the observer's integral of radiance.
-    const double pbrt = 1.0 / ocio::cie1931_y_integral;
-    // Each band's luminance weight, then the image's luminance from its bands and its RGB.
+    bw.weights = ocio::band_rgb_weights(centres_of(layout), ocio::rgb_from_xyz(chroma));
+    return bw;
+}
+
+void LuminanceSums::add(const BandWeights& unscaled, const core::Planes& bands, const float* rgb)
+{
+    const size_t n = size_t(bands.count), pixels = bands.plane_size();
+    const std::vector<double>& w = unscaled.weights;
+    const double* l = unscaled.luminance;
     std::vector<double> yw(n);
-    for (size_t i = 0; i < n; ++i)
-        yw[i] = bw.luminance[0] * w[i] + bw.luminance[1] * w[n + i] + bw.luminance[2] * w[2 * n + i];
-    double y_bands = 0, y_rgb = 0;
+    for (size_t i = 0; i < n; ++i) yw[i] = l[0] * w[i] + l[1] * w[n + i] + l[2] * w[2 * n + i];
     for (size_t p = 0; p < pixels; ++p) {
         double yb = 0;
         bool finite = true;
         for (size_t i = 0; i < n; ++i) {
-            const float v = planes[i * pixels + p];
+            const float v = bands.plane(int(i))[p];
             finite &= std::isfinite(v);
             yb += yw[i] * v;
         }
-        const double yr = bw.luminance[0] * rgb[3 * p] + bw.luminance[1] * rgb[3 * p + 1] + bw.luminance[2] * rgb[3 * p + 2];
+        const double yr = l[0] * rgb[3 * p] + l[1] * rgb[3 * p + 1] + l[2] * rgb[3 * p + 2];
         if (!finite || !std::isfinite(yr)) continue;
-        y_bands += yb;
-        y_rgb += yr;
+        this->bands += yb;
+        this->rgb += yr;
     }
+}
+
+void calibrate(BandWeights& bw, const LuminanceSums& sums)
+{
+    // pbrt-v4's scale: its bands hold radiance times cie1931_y_integral (its lights are
+    // specified photometrically), and its RGB is the observer's integral of radiance.
+    const double pbrt = 1.0 / ocio::cie1931_y_integral;
     double scale = pbrt;
-    if (y_bands > 0 && y_rgb > 0 && std::isfinite(y_rgb / y_bands)) {
-        scale = y_rgb / y_bands;
+    if (sums.bands > 0 && sums.rgb > 0 && std::isfinite(sums.rgb / sums.bands)) {
+        scale = sums.rgb / sums.bands;
         bw.calibrated = true;
     }
     bw.scale_vs_pbrt = scale / pbrt;
-    for (double& v : w) v *= scale;
-    bw.weights = std::move(w);
+    for (double& v : bw.weights) v *= scale;
+}
+
+BandWeights band_weights(const OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi,
+                         const std::vector<float>& planes, const std::vector<float>& rgb)
+{
+    BandWeights bw = unscaled_band_weights(image.spec(), layout);
+    LuminanceSums sums;
+    sums.add(bw, {const_cast<float*>(planes.data()), int(layout.bands.size()), roi.width(), roi.height()}, rgb.data());
+    calibrate(bw, sums);
     return bw;
 }
 
@@ -149,100 +163,152 @@ DenoisedBands denoise_bands(const OIIO::ImageBuf& color, const SpectralLayout& l
     const int w = p.roi.width(), h = p.roi.height();
     const size_t pixels = size_t(w) * h;
     const int n = int(layout.bands.size());
-    DenoisedBands out;
-    std::vector<float> noisy = band_planes(color, layout, p.roi);
-    long long non_finite = 0;
-    for (float& v : noisy)
-        if (!std::isfinite(v)) {
-            v = 0;
-            ++non_finite;
-        }
-    // The input's own RGB: its difference from its bands' RGB (the buckets' discretisation,
-    // about 2 % for 16 bands) is the renderer's, and stays in the output.
-    std::vector<float> noisy_rgb = packed_channels(color, p.color_channels, p.roi);
-    for (float& v : noisy_rgb)
-        if (!std::isfinite(v)) v = 0;
-    const BandWeights bw = band_weights(color, layout, p.roi, noisy, noisy_rgb);
-
-    // Planes: the bands, then the input's RGB minus its bands' RGB (filtered alike).
-    const int planes = n + (opt.match_rgb ? 3 : 0);
-    std::vector<float> in(pixels * planes), filtered(pixels * planes);
-    std::copy(noisy.begin(), noisy.end(), in.begin());
-    if (opt.match_rgb)
-        for (size_t q = 0; q < pixels; ++q)
-            for (int c = 0; c < 3; ++c) {
-                double s = 0;
-                for (int i = 0; i < n; ++i) s += bw.weights[size_t(c) * n + i] * noisy[size_t(i) * pixels + q];
-                in[size_t(n + c) * pixels + q] = float(noisy_rgb[3 * q + c] - s);
-            }
-    noisy.clear();
-    noisy.shrink_to_fit();
-
+    const bool per_band = opt.method == "per-band";
     core::BandFilterOptions fo;
     fo.threads = opt.threads;
     const int radius = core::band_filter_radius(fo.levels);
-    // Working memory: the planes in and out (whole frame: the match needs every band of a
-    // pixel), and two strips of every plane with their overlap, sized to fit what the cap
-    // leaves (at least 16 rows: a cap below the planes themselves is exceeded, and said).
-    const double plane_bytes = double(pixels) * sizeof(float);
-    const double whole = 2.0 * planes * plane_bytes;
-    const double bytes_per_row = 2.0 * planes * w * sizeof(float);
+    // Planes: the bands, then the input's RGB minus its bands' RGB (filtered alike): that
+    // difference (the buckets' discretisation, about 2 % for 16 bands) is the renderer's,
+    // and stays in the output.
+    const int planes = n + (opt.match_rgb ? 3 : 0);
+    // Strips of rows, overlapping by the filter's support: a strip's bands in and out and its
+    // guide's features fit max_memory_mb (at least 16 rows), and the result does not depend on
+    // the strip height. The whole frame's bands are only the result itself (and, per band,
+    // the summary's single pass over them).
+    const int features = 10;
+    const double bytes_per_row = double(2 * planes + features) * w * sizeof(float);
     const double cap = double(opt.max_memory_mb) * 1024 * 1024;
-    const int rows = int(std::max(16.0, (cap - whole) / bytes_per_row - 2 * radius));
-    fo.strip_rows = rows >= h ? 0 : rows;
-    const int strip_rows = fo.strip_rows ? fo.strip_rows : h;
+    const int budget_rows = int(std::max(16.0, cap / bytes_per_row - 2 * radius));
+    const int strip_rows = std::min(h, budget_rows);
     const int strips = (h + strip_rows - 1) / strip_rows;
-    const double working_mb =
-        (whole + bytes_per_row * std::min(h, strip_rows + 2 * radius)) / (1024.0 * 1024.0);
+    const double working_mb = bytes_per_row * std::min(h, strip_rows + 2 * radius) / (1024.0 * 1024.0);
+    auto rows_roi = [&](int y0, int y1) {
+        OIIO::ROI r = p.roi;
+        r.ybegin = p.roi.ybegin + y0;
+        r.yend = p.roi.ybegin + y1;
+        return r;
+    };
+    auto read_bands = [&](int y0, int y1, long long* non_finite) {
+        std::vector<float> b = band_planes(color, layout, rows_roi(y0, y1));
+        for (float& v : b)
+            if (!std::isfinite(v)) {
+                v = 0;
+                if (non_finite) ++*non_finite;
+            }
+        return b;
+    };
+    auto read_rgb = [&](int y0, int y1) {
+        std::vector<float> c = packed_channels(color, p.color_channels, rows_roi(y0, y1));
+        for (float& v : c)
+            if (!std::isfinite(v)) v = 0;
+        return c;
+    };
+
+    // First pass, strip by strip: the bands' scale against the RGB over the frame, the
+    // non-finite values, and for per-band weights the summary of all bands.
+    BandWeights bw = unscaled_band_weights(color.spec(), layout);
+    LuminanceSums sums;
+    long long non_finite = 0;
+    std::vector<float> first, first_rgb;  // one strip: the frame, read once
+    for (int y0 = 0; y0 < h; y0 += strip_rows) {
+        const int y1 = std::min(h, y0 + strip_rows);
+        std::vector<float> b = read_bands(y0, y1, &non_finite), c = read_rgb(y0, y1);
+        sums.add(bw, {b.data(), n, w, y1 - y0}, c.data());
+        if (strips == 1) first.swap(b), first_rgb.swap(c);
+    }
+    calibrate(bw, sums);
+    std::vector<float> summary;
+    int summary_channels = 0;
+    if (per_band) {
+        std::vector<float> all = read_bands(0, h, nullptr);
+        summary = core::band_summary({all.data(), n, w, h}, 3, summary_channels);
+    }
+
     std::vector<float> guide_rgb(rgb);
     for (float& v : guide_rgb)
         if (!std::isfinite(v)) v = 0;
-    auto aux_view = [&](const std::vector<float>& v, int channels) {
-        return v.size() == pixels * size_t(channels) ? core::ImageView::packed(const_cast<float*>(v.data()), w, h, channels)
-                                                     : core::ImageView{};
+    const float floor = core::log_floor(core::ImageView::packed(guide_rgb.data(), w, h, 3));
+    // Views of rows ys.. of a packed, frame-sized buffer.
+    auto rows_view = [&](const std::vector<float>& v, int channels, int ys, int rows) {
+        if (v.size() != pixels * size_t(channels)) return core::ImageView{};
+        core::ImageView view = core::ImageView::packed(const_cast<float*>(v.data()), w, h, channels);
+        view.data += ptrdiff_t(ys) * view.row_stride;
+        view.height = rows;
+        return view;
     };
-    core::BandGuide guide;
-    guide.albedo = aux_view(p.albedo, 3);
-    guide.normal = aux_view(p.normal, 3);
-    guide.depth = aux_view(p.depth, 1);
-    core::Planes pin{in.data(), planes, w, h}, pout{filtered.data(), planes, w, h};
-    std::vector<float> summary;
-    if (opt.method == "shared") {
-        guide.colour = core::ImageView::packed(guide_rgb.data(), w, h, 3);
-        core::filter_bands_shared(pin, pout, guide, fo);
-    } else {
-        int k = 0;
-        summary = core::band_summary(core::Planes{in.data(), n, w, h}, 3, k);
-        if (k > 0) guide.colour = core::ImageView::packed(summary.data(), w, h, k);
-        guide.colour_is_log = false;
-        core::filter_bands_per_band(pin, pout, n, guide, fo);
+    DenoisedBands out;
+    out.planes.assign(pixels * n, 0.f);
+    std::vector<float> filtered, target;
+    core::BandMatchStats match;
+    double before = 0, after = 0;
+    const std::vector<double> basis = gain_basis(centres_of(layout));
+    for (int y0 = 0; y0 < h; y0 += strip_rows) {
+        const int y1 = std::min(h, y0 + strip_rows);
+        const int ys = std::max(0, y0 - radius), ye = std::min(h, y1 + radius), rows = ye - ys;
+        const size_t sp = size_t(w) * rows;
+        std::vector<float> in = strips == 1 ? std::move(first) : read_bands(ys, ye, nullptr);
+        in.resize(sp * planes);
+        if (opt.match_rgb) {
+            const std::vector<float> noisy_rgb = strips == 1 ? std::move(first_rgb) : read_rgb(ys, ye);
+            for (size_t q = 0; q < sp; ++q)
+                for (int c = 0; c < 3; ++c) {
+                    double v = 0;
+                    for (int i = 0; i < n; ++i) v += bw.weights[size_t(c) * n + i] * in[size_t(i) * sp + q];
+                    in[size_t(n + c) * sp + q] = float(noisy_rgb[3 * q + c] - v);
+                }
+        }
+        filtered.resize(sp * planes);
+        core::BandGuide guide;
+        guide.albedo = rows_view(p.albedo, 3, ys, rows);
+        guide.normal = rows_view(p.normal, 3, ys, rows);
+        guide.depth = rows_view(p.depth, 1, ys, rows);
+        const core::Planes pin{in.data(), planes, w, rows}, pout{filtered.data(), planes, w, rows};
+        if (!per_band) {
+            guide.colour = rows_view(guide_rgb, 3, ys, rows);
+            guide.colour_floor = floor;  // the frame's: every strip compares alike
+            core::filter_bands_shared(pin, pout, guide, fo);
+        } else {
+            guide.colour = rows_view(summary, summary_channels, ys, rows);
+            guide.colour_is_log = false;
+            core::filter_bands_per_band(pin, pout, n, guide, fo);
+        }
+        // This strip's own rows into the result, then held to the RGB there.
+        const size_t skip = size_t(y0 - ys) * w, core_pixels = size_t(y1 - y0) * w;
+        for (int i = 0; i < n; ++i)
+            std::copy(filtered.begin() + i * sp + skip, filtered.begin() + i * sp + skip + core_pixels,
+                      out.planes.begin() + i * pixels + size_t(y0) * w);
+        if (opt.match_rgb) {
+            target.resize(core_pixels * 3);
+            for (size_t q = 0; q < core_pixels; ++q)
+                for (int c = 0; c < 3; ++c)
+                    target[3 * q + c] =
+                        guide_rgb[(size_t(y0) * w + q) * 3 + c] - filtered[size_t(n + c) * sp + skip + q];
+            const core::Planes result{out.planes.data() + size_t(y0) * w, n, w, y1 - y0, pixels};
+            const core::BandMatchStats m = core::match_bands_to_rgb(result, bw.weights, basis, target.data(),
+                                                                    bw.luminance, opt.threads, opt.max_tilt);
+            before += m.luminance_error_before * m.matched;
+            after += m.luminance_error_after * m.matched;
+            match.matched += m.matched;
+            match.unreachable += m.unreachable;
+        }
     }
-    in.clear();
-    in.shrink_to_fit();
 
     std::string s = "spectral: " + layout.summary() + "; bands denoised (" + opt.method + " weights, " +
                     OIIO::Strutil::fmt::format("{} strip{}, {:.0f} MiB of working memory{}", strips,
                                                strips == 1 ? "" : "s", working_mb,
                                                working_mb > opt.max_memory_mb ? ", over the cap" : "");
     if (opt.match_rgb) {
-        std::vector<float> target(pixels * 3);
-        for (size_t q = 0; q < pixels; ++q)
-            for (int c = 0; c < 3; ++c) target[3 * q + c] = guide_rgb[3 * q + c] - filtered[size_t(n + c) * pixels + q];
-        const core::BandMatchStats m = core::match_bands_to_rgb(core::Planes{filtered.data(), n, w, h}, bw.weights,
-                                                                gain_basis(centres_of(layout)), target.data(),
-                                                                bw.luminance, opt.threads, opt.max_tilt);
-        s += OIIO::Strutil::fmt::format(
-            "), held to the denoised RGB: luminance {:.1f} % off before, {:.2f} % after",
-            100 * m.luminance_error_before, 100 * m.luminance_error_after);
-        if (m.unreachable) s += OIIO::Strutil::fmt::format(" ({} lit pixels with no radiance in any band)", m.unreachable);
+        const double m = std::max<long long>(1, match.matched);
+        s += OIIO::Strutil::fmt::format("), held to the denoised RGB: luminance {:.1f} % off before, {:.2f} % after",
+                                        100 * before / m, 100 * after / m);
+        if (match.unreachable)
+            s += OIIO::Strutil::fmt::format(" ({} lit pixels with no radiance in any band)", match.unreachable);
     } else {
         s += "), not held to the RGB";
     }
     s += bw.calibrated ? OIIO::Strutil::fmt::format("; band scale {:.4f} x pbrt-v4's", bw.scale_vs_pbrt)
                        : "; too little light to calibrate the bands' scale: pbrt-v4's taken";
     if (non_finite) s += OIIO::Strutil::fmt::format("; {} non-finite band values taken as 0", non_finite);
-    filtered.resize(pixels * n);
-    out.planes = std::move(filtered);
     out.summary = std::move(s);
     return out;
 }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "plugin/prepare.h"
+#include "core/image/band_filter.h"
 #include "plugin/spectral_layout.h"
 
 #include <OpenImageIO/imagebuf.h>
@@ -21,12 +22,13 @@ struct BandOptions {
     std::string method = "shared";
     /// Hold the filtered bands to the denoised RGB (band_integration.h).
     bool match_rgb = true;
-    /// Bound on the match's change of a spectrum's shape (the x-bar and z-bar coefficients of
-    /// its log-gain; luminance is always matched). Where the denoised RGB is out of the bands'
-    /// reach (an out-of-gamut RGB that the network did not keep), a free shape would take the
-    /// RGB's error into every band. 0.25 on the validation scenes: band relMSE 0.024 of the
-    /// input's at 16 spp (0.031 at 0.5, 0.022 at 0), their luminance 9.5 % from the RGB (8.7 %, 10.5 %)
-    /// (0: luminance only; 8: nearly free).
+    /// Bound on the match's change of a spectrum's shape (r1, r2 of band_integration.h;
+    /// luminance is always matched). Where the denoised RGB is out of the bands' reach (an
+    /// out-of-gamut RGB that the network did not keep), a free shape takes the RGB's error into
+    /// every band; with none, the bands keep a colour the RGB does not show. On the validation
+    /// scenes at 16 spp, 0.25: band relMSE 0.027 of the input's (0: 0.023, 0.5: 0.034), and on
+    /// the four without narrow-band light the bands' rg chromaticity 0.006-0.031 from the RGB's
+    /// over 8x8 blocks, as the reference's own 0.005-0.025 (0: 0.012-0.033).
     double max_tilt = 0.25;
     int max_memory_mb = 1024;  ///< the filter's scratch; it sets the strip height
     int threads = 0;
@@ -64,5 +66,15 @@ struct BandWeights {
 };
 BandWeights band_weights(const OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi,
                          const std::vector<float>& band_planes, const std::vector<float>& rgb_packed);
+
+/// The same in parts, for an image read strip by strip: the weights at the observer's scale,
+/// the luminance of bands and RGB summed over strips, then the scale from those sums.
+BandWeights unscaled_band_weights(const OIIO::ImageSpec& spec, const SpectralLayout& layout);
+struct LuminanceSums {
+    double bands = 0, rgb = 0;
+    /// Adds the pixels of `bands` and of `rgb` (packed, the same pixels); non-finite ones skipped.
+    void add(const BandWeights& unscaled, const core::Planes& bands, const float* rgb);
+};
+void calibrate(BandWeights& weights, const LuminanceSums& sums);
 
 }  // namespace specden

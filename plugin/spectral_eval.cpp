@@ -94,6 +94,7 @@ BandEval evaluate_bands(const std::vector<std::string>& images, const std::strin
                                                        ref.rgb.empty() ? nullptr : ref.rgb.data(), bw.luminance);
         eval.reference_consistency = own.consistency;
         eval.reference_consistency_blocks = own.consistency_blocks;
+        eval.reference_chroma_consistency_blocks = own.chroma_consistency_blocks;
         if (b) eval.reference_angle_deg = core::score_bands(a, *b, nullptr, bw.weights, nullptr, bw.luminance).angle_deg;
     }
     for (const std::string& path : images) {
@@ -113,7 +114,9 @@ std::string format_band_eval(const BandEval& e, const std::string& kind)
     if (kind == "json") {
         nlohmann::json j;
         j["wavelengths_nm"] = e.wavelengths_nm;
-        j["reference"] = {{"consistency", e.reference_consistency}, {"consistency_blocks", e.reference_consistency_blocks}};
+        j["reference"] = {{"consistency", e.reference_consistency},
+                          {"consistency_blocks", e.reference_consistency_blocks},
+                          {"chroma_consistency_blocks", e.reference_chroma_consistency_blocks}};
         if (e.reference_angle_deg >= 0) j["reference"]["angle_to_second_deg"] = e.reference_angle_deg;
         for (const BandEvalRow& r : e.rows) {
             const core::BandScores& s = r.scores;
@@ -123,6 +126,7 @@ std::string format_band_eval(const BandEval& e, const std::string& kind)
             if (s.consistency >= 0) {
                 row["consistency"] = s.consistency;
                 row["consistency_blocks"] = s.consistency_blocks;
+                row["chroma_consistency_blocks"] = s.chroma_consistency_blocks;
             }
             if (s.line_band >= 0)
                 row["line"] = {{"wavelength_nm", e.wavelengths_nm[s.line_band]}, {"height_ratio", s.line_height_ratio}};
@@ -134,15 +138,16 @@ std::string format_band_eval(const BandEval& e, const std::string& kind)
         return j.dump(1) + "\n";
     }
     if (kind == "csv") {
-        std::string out = "image,mse,rel_mse,angle_deg,rgb_mse,consistency,consistency_blocks,negative,line_nm,line_height_ratio";
+        std::string out = "image,mse,rel_mse,angle_deg,rgb_mse,consistency,consistency_blocks,chroma_consistency_blocks,negative,line_nm,line_height_ratio";
         if (truth) out += ",truth_mse,truth_rel_mse,truth_angle_deg,truth_rgb_mse";
         for (double nm : e.wavelengths_nm) out += format(",mse_{:.1f}nm", nm);
         out += "\n";
         for (const BandEvalRow& r : e.rows) {
             const core::BandScores& s = r.scores;
-            out += format("\"{}\",{:.6g},{:.6g},{:.4f},{:.6g},{},{},{},{},{}", r.name, s.mse, s.rel_mse, s.angle_deg,
+            out += format("\"{}\",{:.6g},{:.6g},{:.4f},{:.6g},{},{},{},{},{},{}", r.name, s.mse, s.rel_mse, s.angle_deg,
                           s.rgb_mse, s.consistency >= 0 ? format("{:.5f}", s.consistency) : "",
                           s.consistency >= 0 ? format("{:.5f}", s.consistency_blocks) : "",
+                          s.consistency >= 0 ? format("{:.5f}", s.chroma_consistency_blocks) : "",
                           s.negative, s.line_band >= 0 ? format("{:.1f}", e.wavelengths_nm[s.line_band]) : "",
                           s.line_band >= 0 ? format("{:.4f}", s.line_height_ratio) : "");
             if (truth)
@@ -155,20 +160,22 @@ std::string format_band_eval(const BandEval& e, const std::string& kind)
     }
     if (kind != "md") SPECDEN_ERROR("unknown format \"", kind, "\" (expected md, csv or json)");
     std::string out = format("{} bands from {:.1f} to {:.1f} nm. The reference's own bands are {} from its RGB "
-                             "in luminance per pixel, {} over 8x8 blocks",
+                             "in luminance per pixel, {} over 8x8 blocks, {:.4f} in rg chromaticity",
                              e.wavelengths_nm.size(), e.wavelengths_nm.front(), e.wavelengths_nm.back(),
-                             pct(e.reference_consistency), pct(e.reference_consistency_blocks));
+                             pct(e.reference_consistency), pct(e.reference_consistency_blocks),
+                             e.reference_chroma_consistency_blocks);
     if (e.reference_angle_deg >= 0) out += format("; the two references are {:.2f} degrees apart", e.reference_angle_deg);
     out += ".\n\n";
     const char* t = truth ? " (truth)" : "";
     out += format("| image | band MSE{0} | band relMSE{0} | spectral angle{0} | RGB of the bands, MSE{0} | bands vs own RGB "
-                  "(pixels / 8x8 blocks) | negative | emission line |\n|---|---|---|---|---|---|---|---|\n", t);
+                  "(pixels / 8x8 blocks / rg chromaticity) | negative | emission line |\n|---|---|---|---|---|---|---|---|\n", t);
     for (const BandEvalRow& r : e.rows) {
         const core::BandScores& s = r.scores;
-        out += format("| {} | {:.5g} | {:.5g} | {:.2f} deg | {:.5g} | {} / {} | {} | {} |\n", r.name,
+        out += format("| {} | {:.5g} | {:.5g} | {:.2f} deg | {:.5g} | {} / {} / {} | {} | {} |\n", r.name,
                       truth ? s.mse_truth : s.mse, truth ? s.rel_mse_truth : s.rel_mse,
                       truth ? s.angle_truth_deg : s.angle_deg, truth ? s.rgb_mse_truth : s.rgb_mse, pct(s.consistency),
                       pct(s.consistency_blocks),
+                      s.consistency >= 0 ? format("{:.4f}", s.chroma_consistency_blocks) : std::string("-"),
                       s.negative,
                       s.line_band >= 0 ? format("{:.1f} nm: {:.3f} x the reference's height", e.wavelengths_nm[s.line_band],
                                                 s.line_height_ratio)

@@ -21,7 +21,7 @@ struct BandEval {
     std::vector<BandEvalRow> rows;
     /// The reference's own bands against its own RGB (what 16 buckets leave), and, with a
     /// second reference, the spectral angle between the two.
-    double reference_consistency = 0, reference_consistency_blocks = 0;
+    double reference_consistency = 0, reference_consistency_blocks = 0, reference_chroma_consistency_blocks = 0;
     double reference_angle_deg = -1;
 };
 

@@ -124,11 +124,38 @@ TEST_CASE("spectral denoise: off passes the bands through, per-band runs, a bad 
     CHECK(d.error().find("spectral 'wide'") != std::string::npos);
 }
 
-TEST_CASE("spectral denoise: in place and over an ROI, the bands land where the RGB does")
+TEST_CASE("spectral denoise: in place, in strips and over an ROI, the bands land where the RGB does")
 {
     const OIIO::ImageBuf noisy(noisy_path);
     OIIO::ImageBuf whole;
     REQUIRE(denoise(whole, noisy, gbuffer_aux()));
+    // A memory cap of 1 MiB: the bands in strips of 16 rows, the same bits. The fixture three
+    // times over, 144 rows: a strip and its overlap (62 rows each side) do not cover the frame.
+    OIIO::ImageBuf tall, tall_aux;
+    {
+        OIIO::ImageSpec spec = noisy.spec(), aux_spec = OIIO::ImageBuf(gbuffer_path).spec();
+        spec.height = spec.full_height = aux_spec.height = aux_spec.full_height = 144;
+        tall.reset(spec);
+        tall_aux.reset(aux_spec);
+        for (int k = 0; k < 3; ++k) {
+            REQUIRE(OIIO::ImageBufAlgo::paste(tall, 0, 48 * k, 0, 0, noisy));
+            REQUIRE(OIIO::ImageBufAlgo::paste(tall_aux, 0, 48 * k, 0, 0, OIIO::ImageBuf(gbuffer_path)));
+        }
+    }
+    Aux tall_gbuffer;
+    tall_gbuffer.albedo = tall_gbuffer.normal = tall_gbuffer.depth = tall_aux;
+    Options tight;
+    tight.max_memory_mb = 1;
+    tight.tile = 48;  // the networks' tiles alike: the same RGB to guide the bands
+    Options roomy = tight;
+    roomy.max_memory_mb = 1024;
+    OIIO::ImageBuf strips, one;
+    Report report;
+    REQUIRE(denoise(strips, tall, tall_gbuffer, tight, {}, 0, &report));
+    CHECK(report.summary.find("9 strips") != std::string::npos);
+    REQUIRE(denoise(one, tall, tall_gbuffer, roomy, {}, 0, &report));
+    CHECK(report.summary.find("1 strip,") != std::string::npos);
+    CHECK(bands_of(strips) == bands_of(one));
     // In place: a float copy in memory denoised into itself.
     OIIO::ImageBuf img;
     REQUIRE(OIIO::ImageBufAlgo::copy(img, noisy, OIIO::TypeDesc::FLOAT));

@@ -24,31 +24,35 @@ def main():
         print("%d spp, %d scenes (ratios to the noisy input, truth estimated from two references):" % (spp, len(runs)))
         print()
         print("| bands | band MSE (mean / worst) | band relMSE (mean / worst) | spectral angle (mean / worst) | "
-              "bands vs own RGB, 8x8 blocks | negative | emission line height | spectral stage |")
+              "bands vs own RGB, 8x8 blocks (luminance / rg) | negative | emission line height | spectral stage |")
         print("|---|---|---|---|---|---|---|---|")
         ref_cons = statistics.mean(j["reference"]["consistency_blocks"] for _, j in runs)
         noisy_cons = statistics.mean(j["images"][0]["consistency_blocks"] for _, j in runs)
+        ref_chroma = statistics.mean(j["reference"]["chroma_consistency_blocks"] for _, j in runs)
+        noisy_chroma = statistics.mean(j["images"][0]["chroma_consistency_blocks"] for _, j in runs)
         for k, name in enumerate(designs):
-            mse, rel, ang, cons, neg, line, secs = [], [], [], [], 0, [], []
+            mse, rel, ang, cons, chroma, neg, line, secs = [], [], [], [], [], 0, [], []
             for scene, j in runs:
                 n, o = j["images"][0], j["images"][k + 1]
                 mse.append(o["truth"]["mse"] / n["truth"]["mse"])
                 rel.append(o["truth"]["rel_mse"] / n["truth"]["rel_mse"])
                 ang.append(o["truth"]["angle_deg"] / n["truth"]["angle_deg"])
                 cons.append(o["consistency_blocks"])
+                chroma.append(o["chroma_consistency_blocks"])
                 neg += o["negative"]
                 if "line" in o:
                     line.append(o["line"]["height_ratio"])
                 log = open(os.path.join(out, "%s_%04d_%d.log" % (scene, spp, k))).read()
                 m = re.search(r"spectral ([0-9.]+) s", log)
                 secs.append(float(m.group(1)) if m else 0.0)
-            print("| %s | %.3f / %.3f | %.3f / %.3f | %.2f / %.2f | %.1f %% | %d | %s | %s |" % (
+            print("| %s | %.3f / %.3f | %.3f / %.3f | %.2f / %.2f | %.1f %% / %.4f | %d | %s | %s |" % (
                 name, statistics.mean(mse), max(mse), statistics.mean(rel), max(rel), statistics.mean(ang), max(ang),
-                100 * statistics.mean(cons), neg,
+                100 * statistics.mean(cons), statistics.mean(chroma), neg,
                 "%.2f-%.2f x the reference's (%d scenes)" % (min(line), max(line), len(line)) if line else "-",
                 "%.3f s" % statistics.mean(secs) if any(secs) else "-"))
         print()
-        print("Bands vs own RGB: the reference's own %.1f %%, the noisy input's %.1f %%." % (100 * ref_cons, 100 * noisy_cons))
+        print("Bands vs own RGB: the reference's own %.1f %% / %.4f, the noisy input's %.1f %% / %.4f." % (
+            100 * ref_cons, ref_chroma, 100 * noisy_cons, noisy_chroma))
         print()
         print("Per scene, %s (ratios as above; bands vs own RGB: this design / the reference):" % designs[min(2, len(designs) - 1)])
         print()
