@@ -70,33 +70,42 @@ std::vector<double> spectral_rgb_weights(const std::vector<double>& wavelengths_
     return w;
 }
 
-std::vector<float> band_planes(const OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi)
+namespace {
+
+/// `io(roi of band i's channel, its plane)` for every band of `layout` over `roi`.
+template <typename Io>
+void each_band(const OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi, float* planes,
+               const char* what, Io io)
 {
     const size_t plane = size_t(roi.width()) * roi.height();
-    std::vector<float> planes(plane * layout.bands.size());
     for (size_t i = 0; i < layout.bands.size(); ++i) {
         OIIO::ROI r = roi;
         r.chbegin = layout.bands[i].channel;
         r.chend = r.chbegin + 1;
-        if (!image.get_pixels(r, OIIO::TypeDesc::FLOAT, planes.data() + i * plane))
-            SPECDEN_ERROR("reading band ", image.spec().channel_name(r.chbegin), ": ", image.geterror());
+        if (!io(r, planes + i * plane))
+            SPECDEN_ERROR(what, " band ", image.spec().channel_name(r.chbegin), ": ", image.geterror());
     }
+}
+
+}  // namespace
+
+std::vector<float> band_planes(const OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi)
+{
+    std::vector<float> planes(size_t(roi.width()) * roi.height() * layout.bands.size());
+    each_band(image, layout, roi, planes.data(), "reading", [&](OIIO::ROI r, float* p) {
+        return image.get_pixels(r, OIIO::TypeDesc::FLOAT, p);
+    });
     return planes;
 }
 
 void set_bands(OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi, const std::vector<float>& planes)
 {
-    const size_t plane = size_t(roi.width()) * roi.height();
-    if (planes.size() != plane * layout.bands.size())
+    if (planes.size() != size_t(roi.width()) * roi.height() * layout.bands.size())
         SPECDEN_ERROR("set_bands: ", planes.size(), " values for ", layout.bands.size(), " bands of ", roi.width(),
                       "x", roi.height());
-    for (size_t i = 0; i < layout.bands.size(); ++i) {
-        OIIO::ROI r = roi;
-        r.chbegin = layout.bands[i].channel;
-        r.chend = r.chbegin + 1;
-        if (!image.set_pixels(r, OIIO::TypeDesc::FLOAT, planes.data() + i * plane))
-            SPECDEN_ERROR("writing band ", image.spec().channel_name(r.chbegin), ": ", image.geterror());
-    }
+    each_band(image, layout, roi, const_cast<float*>(planes.data()), "writing", [&](OIIO::ROI r, float* p) {
+        return image.set_pixels(r, OIIO::TypeDesc::FLOAT, p);
+    });
 }
 
 BandWeights unscaled_band_weights(const OIIO::ImageSpec& spec, const SpectralLayout& layout)

@@ -18,6 +18,21 @@
 
 namespace specden::cli {
 
+namespace {
+
+/// The table to stdout, or to `output` (a temporary file, then renamed).
+void emit(const std::string& text, const std::string& output)
+{
+    if (output.empty()) {
+        std::fputs(text.c_str(), stdout);
+    } else {
+        core::write_file_atomically(output, text);
+        std::printf("specden eval: wrote %s\n", output.c_str());
+    }
+}
+
+}  // namespace
+
 int run_eval(const std::vector<std::string>& args)
 {
     std::vector<std::string> noisy;
@@ -87,14 +102,7 @@ int run_eval(const std::vector<std::string>& args)
         SPECDEN_ERROR("eval: unknown format \"", format, "\" (expected md, csv or json)");
     if (ap["bands"].get<int>() != 0) {
         if (ref.empty()) SPECDEN_ERROR("eval --bands: give the spectral reference with --ref REF.exr");
-        const std::string text = format_band_eval(evaluate_bands(noisy, ref, ref_b), format);
-        const std::string output = ap["output"].get();
-        if (output.empty()) {
-            std::fputs(text.c_str(), stdout);
-        } else {
-            core::write_file_atomically(output, text);
-            std::printf("specden eval: wrote %s\n", output.c_str());
-        }
+        emit(format_band_eval(evaluate_bands(noisy, ref, ref_b), format), ap["output"].get());
         return 0;
     }
 
@@ -173,13 +181,7 @@ int run_eval(const std::vector<std::string>& args)
         report->finish(format_eval(groups, "md"));
         std::fprintf(stderr, "specden eval: wrote %s/index.html\n", ap["report"].get().c_str());
     }
-    const std::string output = ap["output"].get();
-    if (output.empty()) {
-        std::fputs(text.c_str(), stdout);
-    } else {
-        core::write_file_atomically(output, text);
-        std::printf("specden eval: wrote %s\n", output.c_str());
-    }
+    emit(text, ap["output"].get());
     return 0;
 }
 
