@@ -25,10 +25,10 @@ struct BandOptions {
     /// Bound on the match's change of a spectrum's shape (r1, r2 of band_integration.h;
     /// luminance is always matched). Where the denoised RGB is out of the bands' reach (an
     /// out-of-gamut RGB that the network did not keep), a free shape takes the RGB's error into
-    /// every band; with none, the bands keep a colour the RGB does not show. On the validation
-    /// scenes at 16 spp, 0.25: band relMSE 0.027 of the input's (0: 0.023, 0.5: 0.034), and on
-    /// the four without narrow-band light the bands' rg chromaticity 0.006-0.031 from the RGB's
-    /// over 8x8 blocks, as the reference's own 0.005-0.025 (0: 0.012-0.033).
+    /// every band; with none, the bands keep a colour the RGB does not show. Measured before
+    /// the firefly confidence, at 16 spp: band relMSE 0.027 of the input's at 0.25 (0: 0.023,
+    /// 0.5: 0.034), and on the scenes without narrow-band light the bands' rg chromaticity
+    /// 0.006-0.031 from the RGB's, as the reference's own 0.005-0.025 (0: 0.012-0.033).
     double max_tilt = 0.25;
     int max_memory_mb = 1024;  ///< the filter's scratch; it sets the strip height
     int threads = 0;
@@ -49,8 +49,10 @@ DenoisedBands denoise_bands(const OIIO::ImageBuf& color, const SpectralLayout& l
 /// Writes the planes over the layout's band channels of `image` within `roi`.
 void set_bands(OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi, const std::vector<float>& planes);
 
-/// The layout's band planes of `image` over `roi` (non-finite values as they are).
-std::vector<float> band_planes(const OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi);
+/// The layout's band planes of `image` over `roi` (non-finite values as they are), with
+/// room reserved for `capacity_planes` planes in all (more planes to follow, no reallocation).
+std::vector<float> band_planes(const OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi,
+                               size_t capacity_planes = 0);
 
 /// The 3 x n weights taking the layout's bands of `image` to its RGB, and the scale they
 /// carry: the image's chromaticities (Rec.709 without the attribute) and the observer,

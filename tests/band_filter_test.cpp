@@ -187,7 +187,14 @@ TEST_CASE("band filter: non-negative, a dark band stays dark, and strips give th
     }
     std::vector<float> out(in.size());
     CHECK_THROWS(core::filter_bands_shared({in.data(), bands, w, h}, {out.data(), bands, w, h - 1}, guide, {}));
-    CHECK_THROWS(core::filter_bands_shared({in.data(), bands, w, h}, {in.data(), bands, w, h}, guide, {}));
+    // In place: the same as into another buffer in one strip, refused in several.
+    std::vector<float> again = in, once(in.size());
+    core::filter_bands_shared({in.data(), bands, w, h}, {once.data(), bands, w, h}, guide, {});
+    core::filter_bands_shared({again.data(), bands, w, h}, {again.data(), bands, w, h}, guide, {});
+    CHECK(again == once);
+    core::BandFilterOptions strips;
+    strips.strip_rows = 7;
+    CHECK_THROWS(core::filter_bands_shared({in.data(), bands, w, h}, {in.data(), bands, w, h}, guide, strips));
 }
 
 TEST_CASE("band filter: per-band weights keep a metamer apart that the guide cannot see")

@@ -236,3 +236,42 @@ TEST_CASE("spectral eval: scores, the reference's own agreement, and errors nami
     CHECK(fs::file_size(dir / "table.md") > 100);
     CHECK_THROWS_WITH_AS(cli::run_eval({"--bands", noisy_path}), doctest::Contains("--ref"), Error);
 }
+
+TEST_CASE("spectral denoise: a firefly the RGB loses does not spread its spectrum over its neighbours")
+{
+    // A flat grey surface under a smooth illuminant, and one pixel with a bright line at band 7
+    // (as a narrow-band caustic's sample leaves it): RGB and bands agree, as a renderer's do.
+    const int w = 48, h = 48, n = 16;
+    std::vector<double> nm;
+    for (int i = 0; i < n; ++i) nm.push_back(360 + 470.0 / n * (i + 0.5));
+    const std::vector<double> weights = spectral_rgb_weights(nm);
+    std::vector<std::string> names{"R", "G", "B"};
+    for (int i = 0; i < n; ++i) names.push_back("S0." + std::to_string(int(nm[i])) + "nm");
+    OIIO::ImageSpec spec(w, h, 3 + n, OIIO::TypeDesc::FLOAT);
+    spec.channelnames = names;
+    OIIO::ImageBuf src(spec);
+    std::vector<float> px(3 + n);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            for (int i = 0; i < n; ++i) px[3 + i] = 0.5f * (1.f + 0.02f * i);
+            if (x == 24 && y == 24) px[3 + 7] += 400.f;
+            for (int c = 0; c < 3; ++c) {
+                double v = 0;
+                for (int i = 0; i < n; ++i) v += weights[size_t(c) * n + i] * px[3 + i];
+                px[c] = float(v);
+            }
+            src.setpixel(x, y, px.data());
+        }
+    OIIO::ImageBuf out;
+    REQUIRE_MESSAGE(denoise(out, src), out.geterror());
+    const std::vector<float> b = bands_of(out);
+    // Two pixels from the firefly, the line's band keeps the surface's proportion to its
+    // neighbours' (1.14 / 1.12 here), within a tenth.
+    for (const auto& [x, y] : {std::pair{26, 24}, std::pair{24, 27}, std::pair{21, 21}}) {
+        const size_t q = size_t(y) * w + x;
+        CAPTURE(x);
+        CAPTURE(y);
+        const double flat = (1 + 0.02 * 7) / (1 + 0.02 * 6);
+        CHECK(b[7 * size_t(w) * h + q] / b[6 * size_t(w) * h + q] == doctest::Approx(flat).epsilon(0.1));
+    }
+}

@@ -181,7 +181,6 @@ void check_planes(const Planes& in, const Planes& out)
     if (in.count != out.count || in.width != out.width || in.height != out.height)
         SPECDEN_ERROR("band filter: ", in.count, " planes of ", in.width, "x", in.height, " in, ", out.count,
                       " of ", out.width, "x", out.height, " out");
-    if (in.data == out.data) SPECDEN_ERROR("band filter: the output must not be the input");
 }
 
 void filter(const Planes& in, const Planes& out, int own, const BandGuide& guide, const BandFilterOptions& opt)
@@ -194,6 +193,11 @@ void filter(const Planes& in, const Planes& out, int own, const BandGuide& guide
     const int threads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
     const int radius = band_filter_radius(opt.levels);
     const int strip = opt.strip_rows > 0 ? opt.strip_rows : h;
+    // In one strip the input is copied before anything is written: `out` may be `in`. In
+    // several, a strip reads rows the one before has written.
+    if (in.data == out.data && strip < h)
+        SPECDEN_ERROR("band filter: the output is the input, and ", (h + strip - 1) / strip,
+                      " strips would read rows already written");
     std::vector<float> a, b;
     for (int y0 = 0; y0 < h; y0 += strip) {
         const int y1 = std::min(h, y0 + strip);

@@ -71,7 +71,8 @@ float log_floor(const ImageView& colour);
 /// The support radius in pixels of `levels` levels: what strips (or tiles) must overlap.
 int band_filter_radius(int levels);
 
-/// Filters every plane of `in` into `out` (same shape, no aliasing) with weights shared
+/// Filters every plane of `in` into `out` (same shape; `out` may be `in` when the filter runs
+/// in one strip, strip_rows 0 or at least the height) with weights shared
 /// by all planes: a pixel's bands keep the proportions of the pixels they are averaged
 /// from, so a surface under one illuminant keeps the illuminant's shape.
 void filter_bands_shared(const Planes& in, const Planes& out, const BandGuide& guide, const BandFilterOptions& opt);
