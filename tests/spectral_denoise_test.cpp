@@ -267,7 +267,9 @@ TEST_CASE("spectral denoise: a firefly the RGB loses does not spread its spectru
     const std::vector<float> b = bands_of(out);
     // Two pixels from the firefly, the line's band keeps the surface's proportion to its
     // neighbours' (1.14 / 1.12 here), within a tenth.
-    for (const auto& [x, y] : {std::pair{26, 24}, std::pair{24, 27}, std::pair{21, 21}}) {
+    for (const auto& xy : {std::pair{26, 24}, std::pair{24, 27}, std::pair{21, 21}}) {
+        // Plain ints: clang 14 (the sanitizer build) cannot capture structured bindings.
+        const int x = xy.first, y = xy.second;
         const size_t q = size_t(y) * w + x;
         CAPTURE(x);
         CAPTURE(y);
