@@ -303,15 +303,9 @@ DenoisedBands denoise_bands(const OIIO::ImageBuf& color, const SpectralLayout& l
                              bw.luminance[2] * band_rgb[2 * sp + q];
             const double yg = bw.luminance[0] * g[0] + bw.luminance[1] * g[1] + bw.luminance[2] * g[2];
             const double ratio = (y + floor) / (std::max(0.0, yg) + floor);
-            float k = 1;
-            if (ratio > 1) {  // (1 + l^2/8)^-8, the band filter's falloff
-                const float l = float(std::log(ratio) / firefly_sigma);
-                k = 1.f / (1.f + 0.125f * l * l);
-                k *= k;
-                k *= k;
-                k *= k;
-            }
-            conf[q] = k;
+            // The band filter's own falloff of the squared log ratio.
+            const float l = ratio > 1 ? float(std::log(ratio) / firefly_sigma) : 0.f;
+            conf[q] = core::falloff(l * l);
         }
         for (int i = 0; i < n; ++i) {
             float* b = &in[size_t(i) * sp];

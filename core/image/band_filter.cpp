@@ -16,17 +16,6 @@ namespace {
 
 constexpr float spline[5] = {1.f / 16, 1.f / 4, 3.f / 8, 1.f / 4, 1.f / 16};
 
-/// (1 + d/8)^-8: e^-d's shape (the same value and slope at 0, within 0.035 of it everywhere)
-/// with a slightly heavier tail, in a division and three multiplications that vectorise,
-/// where std::exp would be a call per tap.
-inline float falloff(float d)
-{
-    float r = 1.f / (1.f + 0.125f * d);
-    r *= r;
-    r *= r;
-    return r * r;
-}
-
 /// The guide as planes of pre-scaled features over the whole image: the edge-stopping
 /// weight of two pixels is falloff(sum of squared feature differences + the depth term).
 struct Features {

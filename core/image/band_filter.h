@@ -15,6 +15,17 @@
 
 namespace specden::core {
 
+/// (1 + d/8)^-8: e^-d's shape (the same value and slope at 0, within 0.035 of it everywhere)
+/// with a slightly heavier tail, in a division and three multiplications that vectorise,
+/// where std::exp would be a call per tap. The filter's weight of a squared difference d.
+inline float falloff(float d)
+{
+    float r = 1.f / (1.f + 0.125f * d);
+    r *= r;
+    r *= r;
+    return r * r;
+}
+
 /// `count` planes of width x height floats, row-major, each `stride` floats after the one
 /// before (0: width x height, one after the other; more: rows of larger planes).
 struct Planes {
