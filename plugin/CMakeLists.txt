@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # specden: the public library (ImageBufAlgo-style calls) and the specden command.
-add_library(specden STATIC aov.cpp denoise.cpp eval.cpp eval_report.cpp prepare.cpp spectral_denoise.cpp spectral_eval.cpp spectral_layout.cpp temporal.cpp
+add_library(specden STATIC denoise.cpp eval.cpp eval_report.cpp spectral_eval.cpp
+  steps/aov.cpp steps/prepare.cpp steps/spectral_denoise.cpp steps/spectral_layout.cpp steps/temporal.cpp
   train/dataset.cpp)
 add_library(specden::specden ALIAS specden)
 target_compile_features(specden PUBLIC cxx_std_17)

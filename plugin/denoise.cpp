@@ -2,10 +2,10 @@
 // The ImageBufAlgo-style entry points: find channels, resolve the ROI, run the engine.
 #include "specden/denoise.h"
 
-#include "plugin/prepare.h"
-#include "plugin/spectral_denoise.h"
-#include "plugin/spectral_layout.h"
-#include "plugin/temporal.h"
+#include "plugin/steps/prepare.h"
+#include "plugin/steps/spectral_denoise.h"
+#include "plugin/steps/spectral_layout.h"
+#include "plugin/steps/temporal.h"
 #include "core/util/error.h"
 
 #include <OpenImageIO/imagebufalgo.h>

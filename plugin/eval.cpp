@@ -4,7 +4,7 @@
 #include "core/util/error.h"
 #include "core/image/image_stats.h"
 #include "core/image/metrics.h"
-#include "plugin/prepare.h"
+#include "plugin/steps/prepare.h"
 
 #include <OpenImageIO/strutil.h>
 

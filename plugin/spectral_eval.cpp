@@ -2,9 +2,9 @@
 #include "plugin/spectral_eval.h"
 
 #include "core/util/error.h"
-#include "plugin/prepare.h"
-#include "plugin/spectral_denoise.h"
-#include "plugin/spectral_layout.h"
+#include "plugin/steps/prepare.h"
+#include "plugin/steps/spectral_denoise.h"
+#include "plugin/steps/spectral_layout.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/strutil.h>

@@ -5,7 +5,7 @@
 #include "core/networks/filter_set.h"
 #include "plugin/cli/chain.h"
 #include "plugin/eval.h"
-#include "plugin/prepare.h"
+#include "plugin/steps/prepare.h"
 #include "specden/denoise.h"
 
 #include <OpenImageIO/imagebufalgo.h>

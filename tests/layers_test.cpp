@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Layer-prefixed channel names (<layer>.<pass>.<channel>), on real Blender 3.4
 // multilayer EXRs kept in tests/data (tests/blender/make_fixtures.py made them).
-#include "plugin/aov.h"
+#include "plugin/steps/aov.h"
 #include "specden/denoise.h"
 
 #include <OpenImageIO/imagebufalgo.h>

@@ -5,7 +5,7 @@
 #include "core/image/metrics.h"
 #include "plugin/cli/eval_command.h"
 #include "plugin/eval.h"
-#include "plugin/prepare.h"
+#include "plugin/steps/prepare.h"
 #include "test_util.h"
 
 #include <doctest/doctest.h>

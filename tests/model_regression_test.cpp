@@ -2,7 +2,7 @@
 // The shipped models on a fixture from a validation scene (never trained on): a
 // model change that makes things worse fails here.
 #include "plugin/eval.h"
-#include "plugin/prepare.h"
+#include "plugin/steps/prepare.h"
 
 #include <doctest/doctest.h>
 

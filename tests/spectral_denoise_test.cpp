@@ -8,7 +8,7 @@
 #include "ocio/spectral_observer.h"
 #include "plugin/cli/chain.h"
 #include "plugin/cli/eval_command.h"
-#include "plugin/spectral_denoise.h"
+#include "plugin/steps/spectral_denoise.h"
 #include "plugin/spectral_eval.h"
 #include "specden/denoise.h"
 

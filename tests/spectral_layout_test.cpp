@@ -2,7 +2,7 @@
 // Reading the spectral layout of Fichet et al. 2021 (pbrt-v4's spectral film): band names
 // and their wavelengths, and the errors of a malformed layout, on hand-made images.
 #include "core/util/error.h"
-#include "plugin/spectral_layout.h"
+#include "plugin/steps/spectral_layout.h"
 #include "specden/denoise.h"
 
 #include <OpenImageIO/imagebufalgo.h>

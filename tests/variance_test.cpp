@@ -3,7 +3,7 @@
 // per-frame choice between the model with variance and the one without.
 #include "core/util/error.h"
 #include "core/networks/unet_filter.h"
-#include "plugin/prepare.h"
+#include "plugin/steps/prepare.h"
 #include "specden/denoise.h"
 #include "test_util.h"
 

@@ -3,7 +3,7 @@
 
 #include "core/util/error.h"
 #include "plugin/cli/frames.h"
-#include "plugin/prepare.h"
+#include "plugin/steps/prepare.h"
 #include "plugin/eval.h"
 #include "specden/denoise.h"
 

@@ -5,7 +5,7 @@
 #include "core/util/error.h"
 #include "plugin/eval.h"
 #include "plugin/eval_report.h"
-#include "plugin/prepare.h"
+#include "plugin/steps/prepare.h"
 #include "plugin/spectral_eval.h"
 
 #include <OpenImageIO/argparse.h>

@@ -5,7 +5,7 @@
 #include "core/image/image_stats.h"
 #include "core/image/metrics.h"
 #include "ocio/yuv.h"
-#include "plugin/prepare.h"
+#include "plugin/steps/prepare.h"
 #include "plugin/train/dataset.h"
 #ifdef SPECDEN_WITH_MPI
 #include "plugin/train/mpi_collective.h"

@@ -5,7 +5,7 @@
 #include "core/util/error.h"
 #include "core/image/image_stats.h"
 #include "core/image/luminance.h"
-#include "plugin/prepare.h"
+#include "plugin/steps/prepare.h"
 
 #include <algorithm>
 #include <filesystem>

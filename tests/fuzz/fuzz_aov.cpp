@@ -3,8 +3,8 @@
 // is newline-separated channel names; the last line is also tried as an explicit
 // channel override (":albedoch=..."), as a user would type it.
 #include "core/util/error.h"
-#include "plugin/aov.h"
-#include "plugin/spectral_layout.h"
+#include "plugin/steps/aov.h"
+#include "plugin/steps/spectral_layout.h"
 
 #include <OpenImageIO/strutil.h>
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "plugin/aov.h"
+#include "plugin/steps/aov.h"
 
 #include "core/util/error.h"
 

@@ -5,7 +5,7 @@
 // core/image/temporal_accumulation. One frame of state: the previous output is all it reads.
 #pragma once
 
-#include "plugin/prepare.h"
+#include "plugin/steps/prepare.h"
 #include "specden/denoise.h"
 
 #include <OpenImageIO/imagebuf.h>

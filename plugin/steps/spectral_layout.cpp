@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "plugin/spectral_layout.h"
+#include "plugin/steps/spectral_layout.h"
 
 #include "specden/denoise.h"
 

@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "plugin/temporal.h"
+#include "plugin/steps/temporal.h"
 
 #include "core/image/demodulation.h"
 #include "core/image/reprojection.h"
 #include "core/image/temporal_accumulation.h"
 #include "core/util/error.h"
-#include "plugin/aov.h"
+#include "plugin/steps/aov.h"
 
 #include <OpenImageIO/strutil.h>
 

@@ -4,9 +4,9 @@
 // pixel, to the denoised RGB through the CIE 1931 observer, so the two outputs agree.
 #pragma once
 
-#include "plugin/prepare.h"
+#include "plugin/steps/prepare.h"
 #include "core/image/band_filter.h"
-#include "plugin/spectral_layout.h"
+#include "plugin/steps/spectral_layout.h"
 
 #include <OpenImageIO/imagebuf.h>
 

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "plugin/prepare.h"
+#include "plugin/steps/prepare.h"
 
 #include "core/util/error.h"
-#include "plugin/aov.h"
+#include "plugin/steps/aov.h"
 
 #include <OpenImageIO/imagebufalgo.h>
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "plugin/spectral_denoise.h"
+#include "plugin/steps/spectral_denoise.h"
 
 #include "core/image/band_filter.h"
 #include "core/image/band_integration.h"
