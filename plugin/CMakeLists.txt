@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # specden: the public library (ImageBufAlgo-style calls) and the specden command.
-add_library(specden STATIC denoise.cpp eval.cpp eval_report.cpp spectral_eval.cpp
+add_library(specden STATIC denoise.cpp
+  eval/eval.cpp eval/eval_report.cpp eval/spectral_eval.cpp
   steps/aov.cpp steps/prepare.cpp steps/spectral_denoise.cpp steps/spectral_layout.cpp steps/temporal.cpp
   train/dataset.cpp)
 add_library(specden::specden ALIAS specden)

@@ -4,7 +4,7 @@
 #include "core/util/error.h"
 #include "core/networks/filter_set.h"
 #include "plugin/cli/chain.h"
-#include "plugin/eval.h"
+#include "plugin/eval/eval.h"
 #include "plugin/steps/prepare.h"
 #include "specden/denoise.h"
 

@@ -4,7 +4,7 @@
 // models and each test also runs an untrained network, which invents colour, to show
 // that the bound can fail.
 #include "ocio/color_config.h"
-#include "plugin/eval.h"
+#include "plugin/eval/eval.h"
 #include "specden/denoise.h"
 
 #include <doctest/doctest.h>

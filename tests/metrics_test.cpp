@@ -4,7 +4,7 @@
 #include "core/util/json_fields.h"
 #include "core/image/metrics.h"
 #include "plugin/cli/eval_command.h"
-#include "plugin/eval.h"
+#include "plugin/eval/eval.h"
 #include "plugin/steps/prepare.h"
 #include "test_util.h"
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The shipped models on a fixture from a validation scene (never trained on): a
 // model change that makes things worse fails here.
-#include "plugin/eval.h"
+#include "plugin/eval/eval.h"
 #include "plugin/steps/prepare.h"
 
 #include <doctest/doctest.h>

@@ -9,7 +9,7 @@
 #include "plugin/cli/chain.h"
 #include "plugin/cli/eval_command.h"
 #include "plugin/steps/spectral_denoise.h"
-#include "plugin/spectral_eval.h"
+#include "plugin/eval/spectral_eval.h"
 #include "specden/denoise.h"
 
 #include <OpenImageIO/imagebuf.h>

@@ -4,7 +4,7 @@
 #include "core/util/error.h"
 #include "plugin/cli/frames.h"
 #include "plugin/steps/prepare.h"
-#include "plugin/eval.h"
+#include "plugin/eval/eval.h"
 #include "specden/denoise.h"
 
 #include <OpenImageIO/imagebuf.h>

@@ -3,10 +3,10 @@
 
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
-#include "plugin/eval.h"
-#include "plugin/eval_report.h"
+#include "plugin/eval/eval.h"
+#include "plugin/eval/eval_report.h"
 #include "plugin/steps/prepare.h"
-#include "plugin/spectral_eval.h"
+#include "plugin/eval/spectral_eval.h"
 
 #include <OpenImageIO/argparse.h>
 

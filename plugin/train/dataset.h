@@ -4,7 +4,7 @@
 #pragma once
 
 #include "core/train/trainer.h"
-#include "plugin/eval.h"
+#include "plugin/eval/eval.h"
 
 #include <string>
 #include <vector>

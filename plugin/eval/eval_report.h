@@ -4,7 +4,7 @@
 // an error heat map under each, and a click-to-zoom view at 1:1 and 4:1.
 #pragma once
 
-#include "plugin/eval.h"
+#include "plugin/eval/eval.h"
 
 #include <string>
 #include <vector>

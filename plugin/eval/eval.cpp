@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "plugin/eval.h"
+#include "plugin/eval/eval.h"
 
 #include "core/util/error.h"
 #include "core/image/image_stats.h"

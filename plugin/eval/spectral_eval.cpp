@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "plugin/spectral_eval.h"
+#include "plugin/eval/spectral_eval.h"
 
 #include "core/util/error.h"
 #include "plugin/steps/prepare.h"

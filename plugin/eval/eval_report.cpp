@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "plugin/eval_report.h"
+#include "plugin/eval/eval_report.h"
 
 #include "core/util/atomic_file.h"
 #include "core/util/error.h"
