@@ -2,7 +2,7 @@
 # specden: the public library (ImageBufAlgo-style calls) and the specden command.
 add_library(specden STATIC denoise.cpp
   eval/eval.cpp eval/eval_report.cpp eval/spectral_eval.cpp
-  steps/aov.cpp steps/prepare.cpp steps/spectral_denoise.cpp steps/spectral_layout.cpp steps/temporal.cpp
+  steps/aov.cpp steps/prepare.cpp steps/shipped_models.cpp steps/spectral_denoise.cpp steps/spectral_layout.cpp steps/temporal.cpp
   train/dataset.cpp)
 add_library(specden::specden ALIAS specden)
 target_compile_features(specden PUBLIC cxx_std_17)

@@ -3,6 +3,7 @@
 #include "specden/denoise.h"
 
 #include "plugin/steps/prepare.h"
+#include "plugin/steps/shipped_models.h"
 #include "plugin/steps/spectral_denoise.h"
 #include "plugin/steps/spectral_layout.h"
 #include "plugin/steps/temporal.h"
@@ -13,8 +14,6 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
-#include <cstdlib>
-#include <fstream>
 
 namespace specden {
 
@@ -30,18 +29,18 @@ std::string non_finite_line(const char* what, const core::NonFiniteCount& n)
 
 }  // namespace
 
-std::string shipped_model_path(const std::string& name)
+std::string shipped_model_path(const std::string& name) { return find_shipped_model(name); }
+
+std::vector<SpectralChannel> spectral_channels(const OIIO::ImageSpec& spec)
 {
-    const std::string file = name + ".safetensors";
-    std::vector<std::string> dirs;
-    if (const char* env = std::getenv("SPECDEN_MODELS"); env && *env)
-        dirs.emplace_back(env);
-    dirs.emplace_back(SPECDEN_INSTALL_MODELS_DIR);
-    dirs.emplace_back(SPECDEN_SOURCE_MODELS_DIR);
-    for (const auto& d : dirs)
-        if (std::ifstream(d + "/" + file))
-            return d + "/" + file;
-    return std::string(SPECDEN_INSTALL_MODELS_DIR) + "/" + file;
+    std::vector<SpectralChannel> out;
+    for (const SpectralBand& b : find_spectral_layout(spec).bands) out.push_back({b.channel, b.wavelength_nm});
+    return out;
+}
+
+std::vector<double> spectral_rgb_weights(const std::vector<double>& wavelengths_nm, const OIIO::ImageSpec* spec)
+{
+    return observer_rgb_weights(wavelengths_nm, spec);
 }
 
 struct Denoiser::Impl {

@@ -103,6 +103,8 @@ if(Python3_FOUND)
 endif()
 add_test(NAME "scenes: render_realisations.sh names its files, passes spp and seed, resumes, and refuses the seeds of inputs, references and the reserved range"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render_realisations_test.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME "layout: no include in plugin/ runs back up a floor; core/ sees neither OIIO nor OCIO"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layout_test.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME "ocio: shipped config passes ociocheck"
          COMMAND ociocheck --iconfig ${PROJECT_SOURCE_DIR}/ocio/config/specden.ocio)
 set_tests_properties("ocio: shipped config passes ociocheck" PROPERTIES

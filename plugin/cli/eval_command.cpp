@@ -7,6 +7,7 @@
 #include "plugin/eval/eval_report.h"
 #include "plugin/steps/prepare.h"
 #include "plugin/eval/spectral_eval.h"
+#include "specden/denoise.h"
 
 #include <OpenImageIO/argparse.h>
 

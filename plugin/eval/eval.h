@@ -4,7 +4,7 @@
 #pragma once
 
 #include "plugin/pipeline/pipeline.h"
-#include "specden/denoise.h"
+#include "specden/options.h"
 
 #include <OpenImageIO/imagebuf.h>
 

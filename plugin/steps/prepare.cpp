@@ -3,6 +3,7 @@
 
 #include "core/util/error.h"
 #include "plugin/steps/aov.h"
+#include "plugin/steps/shipped_models.h"
 
 #include <OpenImageIO/imagebufalgo.h>
 
@@ -94,7 +95,7 @@ std::vector<int> find_in_parts(const OIIO::ImageBuf& color, AovKind kind, const 
 
 core::Model load_model(const std::string& path, const char* shipped)
 {
-    return core::Model::load(path.empty() ? shipped_model_path(shipped) : path);
+    return core::Model::load(path.empty() ? find_shipped_model(shipped) : path);
 }
 
 }  // namespace
@@ -361,14 +362,14 @@ std::unique_ptr<pipeline::Pipeline> load_pipeline(const Options& opt, NetworksWa
         // With the shipped weights come the role's shipped weights for renders with fewer AOVs.
         if (named.empty())
             for (const char* name : role.shipped_feature_sets)
-                if (name && std::ifstream(shipped_model_path(name))) set.push_back(load_model({}, name));
+                if (name && std::ifstream(find_shipped_model(name))) set.push_back(load_model({}, name));
     }
     if (wanted[pipeline::Role::Colour]) {
         // SRd's variance model: named, or the shipped one where the plain one is too.
         std::vector<core::Model>& srd = models[pipeline::Role::Colour];
         std::string variance = opt.variance_model;
-        if (variance.empty() && opt.model.empty() && std::ifstream(shipped_model_path("srd_var")))
-            variance = shipped_model_path("srd_var");
+        if (variance.empty() && opt.model.empty() && std::ifstream(find_shipped_model("srd_var")))
+            variance = find_shipped_model("srd_var");
         if (!variance.empty() && variance != "none") {
             srd.push_back(core::Model::load(variance));
             if (!srd.back().features().variance)

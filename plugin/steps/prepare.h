@@ -5,7 +5,7 @@
 
 #include "core/networks/unet_filter.h"
 #include "plugin/pipeline/pipeline.h"
-#include "specden/denoise.h"
+#include "specden/options.h"
 
 #include <OpenImageIO/imagebuf.h>
 

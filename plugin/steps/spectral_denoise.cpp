@@ -58,7 +58,7 @@ ocio::Chromaticities chromaticities_of(const OIIO::ImageSpec& spec)
 
 }  // namespace
 
-std::vector<double> spectral_rgb_weights(const std::vector<double>& wavelengths_nm, const OIIO::ImageSpec* spec)
+std::vector<double> observer_rgb_weights(const std::vector<double>& wavelengths_nm, const OIIO::ImageSpec* spec)
 {
     for (size_t i = 0; i < wavelengths_nm.size(); ++i)
         if (!(wavelengths_nm[i] > 0) || (i && !(wavelengths_nm[i] > wavelengths_nm[i - 1])))

@@ -46,6 +46,10 @@ struct DenoisedBands {
 DenoisedBands denoise_bands(const OIIO::ImageBuf& color, const SpectralLayout& layout, const Prepared& p,
                             const std::vector<float>& rgb, const BandOptions& opt);
 
+/// specden::spectral_rgb_weights (denoise.h): the CIE 1931 observer's weights taking bands at
+/// `wavelengths_nm` to the RGB of `spec`'s chromaticities (Rec.709 without them).
+std::vector<double> observer_rgb_weights(const std::vector<double>& wavelengths_nm, const OIIO::ImageSpec* spec);
+
 /// Writes the planes over the layout's band channels of `image` within `roi`.
 void set_bands(OIIO::ImageBuf& image, const SpectralLayout& layout, OIIO::ROI roi, const std::vector<float>& planes);
 

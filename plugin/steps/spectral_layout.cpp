@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "plugin/steps/spectral_layout.h"
 
-#include "specden/denoise.h"
-
 #include "core/util/error.h"
 
 #include <OpenImageIO/strutil.h>
@@ -118,13 +116,6 @@ SpectralLayout find_spectral_layout(const OIIO::ImageSpec& spec)
     layout.version = spec.get_string_attribute("spectralLayoutVersion");
     layout.emissive_units = spec.get_string_attribute("emissiveUnits");
     return layout;
-}
-
-std::vector<SpectralChannel> spectral_channels(const OIIO::ImageSpec& spec)
-{
-    std::vector<SpectralChannel> out;
-    for (const SpectralBand& b : find_spectral_layout(spec).bands) out.push_back({b.channel, b.wavelength_nm});
-    return out;
 }
 
 std::string SpectralLayout::summary() const

@@ -6,7 +6,7 @@
 #pragma once
 
 #include "plugin/steps/prepare.h"
-#include "specden/denoise.h"
+#include "specden/options.h"
 
 #include <OpenImageIO/imagebuf.h>
 
