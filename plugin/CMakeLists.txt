@@ -18,10 +18,16 @@ target_compile_definitions(specden PRIVATE
   SPECDEN_SOURCE_MODELS_DIR="${SPECDEN_SOURCE_MODELS_DIR}")
 target_compile_options(specden PRIVATE -Wall -Wextra)
 
-add_executable(specden_cli cli/main.cpp cli/chain.cpp cli/frames.cpp cli/eval_command.cpp)
+# The command's parts (parsing, the image stack and sequence loop, the commands, eval), which
+# the tests and the fuzz targets link too; main.cpp alone is the program.
+add_library(specden_command STATIC cli/chain.cpp cli/commands.cpp cli/eval_command.cpp cli/frames.cpp cli/parse.cpp)
+target_include_directories(specden_command PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(specden_command PUBLIC specden specden_pipeline specden_ocio specden_core OpenImageIO::OpenImageIO)
+target_compile_options(specden_command PRIVATE -Wall -Wextra)
+
+add_executable(specden_cli cli/main.cpp)
 set_target_properties(specden_cli PROPERTIES OUTPUT_NAME specden)
-target_include_directories(specden_cli PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(specden_cli PRIVATE specden specden_pipeline specden_ocio specden_core OpenImageIO::OpenImageIO)
+target_link_libraries(specden_cli PRIVATE specden_command)
 target_compile_options(specden_cli PRIVATE -Wall -Wextra)
 
 add_executable(specden-train cli/train_main.cpp)

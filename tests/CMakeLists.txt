@@ -33,12 +33,9 @@ add_executable(specden_tests
   train_test.cpp
   ops_test.cpp
   transfer_test.cpp
-  weights_test.cpp
-  ${PROJECT_SOURCE_DIR}/plugin/cli/chain.cpp
-  ${PROJECT_SOURCE_DIR}/plugin/cli/frames.cpp
-  ${PROJECT_SOURCE_DIR}/plugin/cli/eval_command.cpp)
+  weights_test.cpp)
 target_include_directories(specden_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
-target_link_libraries(specden_tests PRIVATE specden specden_pipeline specden_core specden_ocio doctest::doctest)
+target_link_libraries(specden_tests PRIVATE specden_command specden specden_pipeline specden_core specden_ocio doctest::doctest)
 target_compile_definitions(specden_tests PRIVATE
   SPECDEN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   SPECDEN_TEST_MODEL="${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors"

@@ -18,6 +18,6 @@ endfunction()
 
 specden_fuzz_target(weights)
 specden_fuzz_target(aov)
-specden_fuzz_target(chain ${PROJECT_SOURCE_DIR}/plugin/cli/chain.cpp ${PROJECT_SOURCE_DIR}/plugin/cli/frames.cpp
-                    ${PROJECT_SOURCE_DIR}/plugin/cli/eval_command.cpp)
+specden_fuzz_target(chain)
+target_link_libraries(fuzz_chain PRIVATE specden_command)
 specden_fuzz_target(color_options)
