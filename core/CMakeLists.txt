@@ -36,6 +36,7 @@ add_library(specden_core STATIC
   image/tiling.cpp
   util/atomic_file.cpp
   util/json_fields.cpp
+  util/sha256.cpp
   train/adam.cpp
   train/backward.cpp
   train/loss.cpp

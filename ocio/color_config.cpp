@@ -8,6 +8,8 @@
 
 namespace specden::ocio {
 
+std::string library_version() { return OCIO::GetVersion(); }
+
 std::string resolve_config_path(const std::string& explicit_path)
 {
     if (!explicit_path.empty())

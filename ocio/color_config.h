@@ -12,6 +12,9 @@ namespace specden::ocio {
 /// (installed, else in the source tree; OCIO 2.1 has no built-in configs).
 std::string resolve_config_path(const std::string& explicit_path);
 
+/// The OpenColorIO library's version, as the running library reports it ("2.2.1").
+std::string library_version();
+
 class ColorConfig {
 public:
     /// Throws specden::Error naming the config file when it is missing or invalid.

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # specden: the public library (ImageBufAlgo-style calls) and the specden command.
-add_library(specden STATIC denoise.cpp
+add_library(specden STATIC build_info.cpp denoise.cpp
   eval/eval.cpp eval/eval_report.cpp eval/spectral_eval.cpp
   steps/aov.cpp steps/prepare.cpp steps/shipped_models.cpp steps/spectral_denoise.cpp steps/spectral_layout.cpp steps/temporal.cpp
   train/dataset.cpp)
@@ -17,6 +17,19 @@ target_compile_definitions(specden PRIVATE
   SPECDEN_INSTALL_MODELS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/specden/models"
   SPECDEN_SOURCE_MODELS_DIR="${SPECDEN_SOURCE_MODELS_DIR}")
 target_compile_options(specden PRIVATE -Wall -Wextra)
+# build_info(): the version and compiler from here; the commit from a header written at
+# every build (a commit made since configuring counts), which changes only with the commit.
+target_compile_definitions(specden PRIVATE
+  SPECDEN_VERSION="${PROJECT_VERSION}"
+  SPECDEN_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+  SPECDEN_BUILD_TYPE="$<IF:$<BOOL:$<CONFIG>>,$<CONFIG>,none>")
+set(SPECDEN_COMMIT_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/specden_commit.h)
+add_custom_target(specden_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${SPECDEN_COMMIT_HEADER}
+          -P ${PROJECT_SOURCE_DIR}/cmake/specdenCommit.cmake
+  BYPRODUCTS ${SPECDEN_COMMIT_HEADER} VERBATIM)
+add_dependencies(specden specden_commit)
+target_include_directories(specden PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 # The command's parts (parsing, the image stack and sequence loop, the commands, eval), which
 # the tests and the fuzz targets link too; main.cpp alone is the program.
@@ -42,5 +55,6 @@ if(SPECDEN_WITH_MPI)
 endif()
 
 install(TARGETS specden_cli specden-train RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The models with their recipes (recipes/*.json), which name the stage --version prints.
 install(DIRECTORY ${SPECDEN_SOURCE_MODELS_DIR}/ DESTINATION ${SPECDEN_MODELS_INSTALL_DIR}
-        FILES_MATCHING PATTERN "*.safetensors")
+        FILES_MATCHING PATTERN "*.safetensors" PATTERN "*.json")

@@ -28,10 +28,12 @@ add_executable(specden_tests
   reprojection_test.cpp
   temporal_test.cpp
   band_filter_test.cpp
+  build_info_test.cpp
   spectral_denoise_test.cpp
   spectral_layout_test.cpp
   train_test.cpp
   ops_test.cpp
+  sha256_test.cpp
   transfer_test.cpp
   weights_test.cpp)
 target_include_directories(specden_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
@@ -39,6 +41,7 @@ target_link_libraries(specden_tests PRIVATE specden_command specden specden_pipe
 target_compile_definitions(specden_tests PRIVATE
   SPECDEN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   SPECDEN_TEST_MODEL="${SPECDEN_SOURCE_MODELS_DIR}/srd.safetensors"
+  SPECDEN_TEST_VERSION="${PROJECT_VERSION}"
   # What the shipped models must at least achieve on the fixture: about half of
   # what they measured when first shipped (+8.9 dB merged PSNR, 5.8x lower SRd chroma
   # MSE; srd stage 7 and mc stage 6: +9.75 dB, 7.2x).
@@ -109,6 +112,9 @@ set_tests_properties("ocio: shipped config passes ociocheck" PROPERTIES
 add_test(NAME "install: a downstream project builds with find_package(specden) and denoises"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CXX_COMPILER} "$<$<BOOL:${SPECDEN_SANITIZE}>:-fsanitize=address,undefined>")
+add_test(NAME "command: specden --version and specden-train --version print the version, the build and each shipped model's checksum and recipe stage"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/version_test.sh $<TARGET_FILE:specden_cli> $<TARGET_FILE:specden-train>
+                 ${PROJECT_VERSION} ${PROJECT_SOURCE_DIR} ${Python3_EXECUTABLE})
 add_test(NAME "train: specden-train exports, fine-tunes with --init and records the budget"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_cli_test.sh $<TARGET_FILE:specden-train> ${CMAKE_CURRENT_SOURCE_DIR}/data)
 add_test(NAME "train: a recipe stopped half way and resumed ends with the weights of an uninterrupted run; shipped models agree with their recipes"

@@ -14,6 +14,9 @@ cmake --build "$tmp/build" > /dev/null
 SPECDEN_MODELS="$tmp/prefix/share/specden/models" "$tmp/build/example_denoise" \
     "$source/tests/data/glass64_spp0016.exr" "$tmp/out.exr"
 test -s "$tmp/out.exr"
+# The installed command names the installed models' recipe stages: the recipes install with them.
+SPECDEN_MODELS="$tmp/prefix/share/specden/models" "$tmp/prefix/bin/specden" --version > "$tmp/version.txt"
+grep -Eq "^  aio.safetensors +sha256 [0-9a-f]{12}  recipe aio/aio[0-9]+" "$tmp/version.txt" || { cat "$tmp/version.txt"; exit 1; }
 # The Python module goes where Debian's python3 looks once the prefix is /usr/local
 # (the default) or /usr, and imports from there.
 module=$(find "$tmp/prefix" -name 'specden.cpython-*.so' | head -n 1)

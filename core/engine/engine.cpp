@@ -62,6 +62,12 @@ std::string Engine::isa_name() const
     }
 }
 
+std::string onednn_version()
+{
+    const dnnl_version_t* v = dnnl::version();
+    return std::to_string(v->major) + "." + std::to_string(v->minor) + "." + std::to_string(v->patch);
+}
+
 DataType Engine::resolve(Precision p) const
 {
     switch (p) {

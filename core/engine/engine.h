@@ -55,6 +55,9 @@ private:
     bool m_native_bf16 = false;
 };
 
+/// The oneDNN library's version, as the running library reports it ("2.6.3").
+std::string onednn_version();
+
 /// Applies a thread count to OpenMP, which Debian's oneDNN runs on, and restores
 /// the caller's setting when it goes out of scope. 0 means all cores.
 class ThreadCountGuard {

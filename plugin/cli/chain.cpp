@@ -6,6 +6,7 @@
 #include "core/util/error.h"
 #include "plugin/cli/frames.h"
 #include "plugin/cli/session.h"
+#include "specden/build_info.h"
 
 #include <OpenImageIO/imagebuf.h>
 
@@ -237,6 +238,10 @@ int run_chain(const std::vector<std::string>& args, RunStats* stats)
         return 2;
     }
     const Chain chain = parse_chain(args);
+    if (chain.version) {
+        std::fputs(build_info().text("specden").c_str(), stdout);
+        return 0;
+    }
     if (chain.help) {
         std::fputs(help_text().c_str(), stdout);
         return 0;

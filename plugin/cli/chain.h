@@ -22,6 +22,7 @@ struct Step {
 struct Chain {
     std::vector<Step> steps;
     bool help = false;
+    bool version = false;  ///< --version: print build_info() and stop
     /// A file name holds a frame pattern (#, @, %0Nd): the steps run once per frame.
     bool sequence = false;
     std::vector<int> frames;  ///< --frames, or the range in a pattern; empty = what exists

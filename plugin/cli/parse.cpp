@@ -89,7 +89,8 @@ std::string help_text()
         "Usage: specden [INPUT | COMMAND[:mod=val...] ARGS]...\n"
         "Reads left to right like oiiotool: an input file pushes an image, commands act\n"
         "on the top image. Example: specden render.exr --denoise -o clean.exr\n"
-        "Evaluation: specden eval --help\n\n";
+        "Evaluation: specden eval --help\n"
+        "Version, build and shipped models: specden --version\n\n";
     for (const auto& c : commands()) {
         s += "  " + c.name + (c.args_help.empty() ? "" : " " + c.args_help);
         s += std::string(std::max<size_t>(2, 22 - std::min<size_t>(20, s.size() - s.rfind('\n') - 1)), ' ');
@@ -107,6 +108,10 @@ Chain parse_chain(const std::vector<std::string>& args)
         const std::string& a = args[i];
         if (a == "-h" || a == "--help") {
             chain.help = true;
+            return chain;
+        }
+        if (a == "--version") {
+            chain.version = true;
             return chain;
         }
         if (a.size() < 2 || a[0] != '-') {

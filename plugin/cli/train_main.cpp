@@ -7,6 +7,7 @@
 #include "ocio/yuv.h"
 #include "plugin/steps/prepare.h"
 #include "plugin/train/dataset.h"
+#include "specden/build_info.h"
 #ifdef SPECDEN_WITH_MPI
 #include "plugin/train/mpi_collective.h"
 #endif
@@ -141,11 +142,16 @@ int run(int argc, const char** argv, core::train::Collective* processes)
             meta.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
         });
     ap.arg("-o FILE").dest("output").help("Trained weights file to write").defaultval("");
+    ap.arg("--version").store_true().help("Print the version, the build and the shipped models, and exit");
     if (ap.parse_args(argc, argv) < 0)
         SPECDEN_ERROR(ap.geterror());
     // With exit_on_error off, ArgParse prints --help and returns: the help is the whole answer.
     for (int i = 1; i < argc; ++i)
         if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") return 0;
+    if (ap["version"].get<int>()) {
+        std::fputs(build_info().text("specden-train").c_str(), stdout);
+        return 0;
+    }
     // A label must not change what the weights are, or hide what the run wrote: checked
     // before training, not after it.
     static const char* own_keys[] = {"format", "format_version", "network", "features", "transfer",
