@@ -137,7 +137,7 @@ if(SPECDEN_BUILD_PYTHON)
   add_test(NAME "python: the specden module (pytest)"
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set(SPECDEN_PYTEST_ENV
-    "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;SPECDEN_TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data;SPECDEN_CLI=$<TARGET_FILE:specden_cli>")
+    "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;SPECDEN_VERSION=${PROJECT_VERSION};SPECDEN_TEST_DATA=${CMAKE_CURRENT_SOURCE_DIR}/data;SPECDEN_CLI=$<TARGET_FILE:specden_cli>")
   if(SPECDEN_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     # The interpreter is not instrumented: preload the sanitizer runtime the module
     # links against; CPython's own allocations that live until exit are not leaks of ours.

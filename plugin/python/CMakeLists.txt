@@ -4,7 +4,6 @@
 # Debian's python3 looks (dist-packages; Blender 3.4 on Debian runs the same Python).
 add_library(specden_python MODULE module.cpp)
 target_link_libraries(specden_python PRIVATE pybind11::module specden OpenImageIO::OpenImageIO)
-target_compile_definitions(specden_python PRIVATE SPECDEN_VERSION="${PROJECT_VERSION}")
 target_compile_options(specden_python PRIVATE -Wall -Wextra)
 set_target_properties(specden_python PROPERTIES
   OUTPUT_NAME specden PREFIX "" SUFFIX "${PYTHON_MODULE_EXTENSION}"

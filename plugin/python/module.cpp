@@ -3,6 +3,7 @@
 // Arrays are wrapped as OIIO images with their own strides and pixel type, so the
 // caller never copies and the library reads them where they are; the GIL is
 // released while the networks run.
+#include "specden/build_info.h"
 #include "specden/denoise.h"
 
 #include <pybind11/numpy.h>
@@ -270,7 +271,7 @@ py::object PyDenoiser::error_type;
 PYBIND11_MODULE(specden, m)
 {
     m.doc() = "specden: removes the colour noise of spectral Monte Carlo renders";
-    m.attr("__version__") = SPECDEN_VERSION;
+    m.attr("__version__") = specden::version();
     static py::exception<std::runtime_error> error(m, "Error", PyExc_RuntimeError);
     PyDenoiser::error_type = error;
     static py::exception<Cancelled> cancelled(m, "Cancelled", error.ptr());
@@ -352,6 +353,25 @@ PYBIND11_MODULE(specden, m)
         py::arg("wavelengths"),
         "3 x N weights taking bands at these wavelengths (nm, increasing) to linear Rec.709 RGB: the CIE 1931\n"
         "observer over each band's bucket, at pbrt-v4's scale. rgb = bands @ weights.T views a band image.");
+
+    m.def(
+        "build_info",
+        [] {
+            using namespace pybind11::literals;
+            const specden::BuildInfo b = specden::build_info();
+            py::list models;
+            for (const specden::ModelInfo& mi : b.models)
+                models.append(py::dict("file"_a = mi.file, "folder"_a = mi.folder, "sha256"_a = mi.sha256,
+                                       "stage"_a = mi.stage, "train_steps"_a = mi.train_steps, "error"_a = mi.error));
+            return py::dict("version"_a = b.version, "commit"_a = b.commit, "compiler"_a = b.compiler,
+                            "build_type"_a = b.build_type, "onednn"_a = b.onednn, "isa"_a = b.isa,
+                            "openimageio"_a = b.openimageio, "opencolorio"_a = b.opencolorio,
+                            "model_folders"_a = b.model_folders, "models"_a = models, "text"_a = b.text("specden"));
+        },
+        "The build and the shipped models, as `specden --version` prints them ('text'): version, commit\n"
+        "('unknown' outside a git checkout), compiler, build_type, onednn and the isa it runs, openimageio,\n"
+        "opencolorio, model_folders looked in, and models: a dict per file (file, folder, sha256, the recipe\n"
+        "stage that made it, train_steps, error where it could not be read).");
 
     m.def(
         "denoise",

@@ -85,6 +85,10 @@ check(p_out - p_noisy >= MIN_GAIN_DB, f"the denoised render gains at least {MIN_
 
 # World-space normals against camera-space ones, measured (the networks learned camera space).
 import specden  # noqa: E402
+check(mod.version_label(bpy.context) == f"specden {specden.__version__}",
+      f"the panel names the module's version ({mod.version_label(bpy.context)})")
+check(".".join(map(str, mod.bl_info["version"])) == specden.__version__,
+      f"the add-on's version is the module's ({mod.bl_info['version']}, {specden.__version__})")
 d = specden.Denoiser(precision="fp32")
 world = d.run(noisy["color"], noisy["albedo"], noisy["normal"], noisy["depth"])
 camera = d.run(noisy["color"], noisy["albedo"], passes.camera_space_normals(noisy["normal"], s.camera.matrix_world),

@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """The Python module: equal to the C++ library, every dtype and layout, every error,
-the GIL released while denoising, and cancellation. Run by ctest with pytest;
+the GIL released while denoising, cancellation, and the version and build. Run by ctest with pytest;
 SPECDEN_CLI and SPECDEN_TEST_DATA come from CMake."""
+import hashlib
 import os
 import subprocess
 import tempfile
@@ -310,3 +311,19 @@ def test_spectral_rgb_weights_take_a_flat_spectrum_to_illuminant_e_in_rec709():
     np.testing.assert_allclose(w.sum(axis=1), [1.2049, 0.9484, 0.9086], rtol=3e-3)
     with pytest.raises(specden.Error, match="increasing"):
         specden.spectral_rgb_weights([500, 400])
+
+
+def test_version_and_build_info_are_the_commands():
+    assert specden.__version__ == os.environ["SPECDEN_VERSION"]
+    b = specden.build_info()
+    assert b["version"] == specden.__version__
+    assert b["commit"] == "unknown" or len(b["commit"].split("-")[0]) == 12
+    assert b["onednn"] and b["isa"] and b["openimageio"] and b["opencolorio"]
+    assert b["models"], "no shipped model found"
+    for m in b["models"]:
+        with open(os.path.join(m["folder"], m["file"]), "rb") as f:
+            assert m["sha256"] == hashlib.sha256(f.read()).hexdigest(), m["file"]
+        assert m["stage"] != "unknown" and m["error"] == "", m
+    # The same text as the command's, which reads the same folders.
+    out = subprocess.run([CLI, "--version"], check=True, capture_output=True, text=True).stdout
+    assert out == b["text"]

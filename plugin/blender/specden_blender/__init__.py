@@ -38,6 +38,14 @@ def _module(context):
     return specden
 
 
+def version_label(context):
+    """The panel's line naming the specden module that does the work, for bug reports."""
+    try:
+        return f"specden {_module(context).__version__}"
+    except ImportError:
+        return "specden: the Python module is not found (preferences: Module folder)"
+
+
 def _prefs(context):
     addon = context.preferences.addons.get(__package__)
     return addon.preferences if addon else None
@@ -357,6 +365,7 @@ class SPECDEN_PT_render(bpy.types.Panel):
         vl = context.view_layer
         if not vl.cycles.denoising_store_passes:
             self.layout.label(text=f"Turn on {PASSES_HINT} for the best result", icon="INFO")
+        self.layout.label(text=version_label(context))
 
 
 def _menu(self, context):
