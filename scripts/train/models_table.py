@@ -12,6 +12,7 @@ import json
 import os
 import re
 import struct
+import subprocess
 import sys
 
 REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))
@@ -23,6 +24,14 @@ def metadata(path):
     with open(path, 'rb') as f:
         n = struct.unpack('<Q', f.read(8))[0]
         return json.loads(f.read(n)).get('__metadata__', {})
+
+
+def committed_metadata(spec):
+    """The metadata of PATH@COMMIT, read with git from this clone."""
+    path, _, commit = spec.rpartition('@')
+    blob = subprocess.run(['git', '-C', REPO, 'show', f'{commit}:{path}'], check=True, capture_output=True).stdout
+    n = struct.unpack('<Q', blob[:8])[0]
+    return json.loads(blob[8:8 + n]).get('__metadata__', {})
 
 
 def recipes():
@@ -47,6 +56,9 @@ def lineage(all_recipes, recipe, stage_name):
         init = s.get('init')
         if not init:
             break
+        if '@' in init:  # a committed file: its own steps, its runs recorded in it
+            before = {'name': init, 'steps': int(committed_metadata(init).get('train_steps', 0)), 'committed': True}
+            return [before] + chain[::-1]
         if '/' in init:
             other, _, other_stage = init.partition('/')
             return lineage(all_recipes, all_recipes[other], other_stage) + chain[::-1]
@@ -83,7 +95,7 @@ def check(all_recipes):
                 problems.append(f'{s["ships"]}: network {net}, its recipe {chain[-1].get("net")}')
             # The provenance lists the runs last first; the oldest runs predate its format.
             runs = RUN.findall(m.get('provenance', ''))
-            for run, o in zip(runs, reversed(chain)):
+            for run, o in zip(runs, [o for o in reversed(chain) if not o.get('committed')]):
                 loss, _, steps, batch, crop, lr, warmup, seed = run
                 want = (loss_text(o) if '(' in loss else o['loss'], str(o['steps']), str(o['batch']), str(o['crop']),
                         float(o['lr']), str(o['warmup']), str(o['seed']))

@@ -3,6 +3,8 @@
 
     scripts/train/reproduce.py NAME|FILE [--install] [--dry-run] [--stop-at STAGE:STEP]
                                         [--train BIN] [--work DIR] [--threads N]
+    scripts/train/reproduce.py NAME|FILE --stage STAGE [...]
+    scripts/train/reproduce.py NAME|FILE --check
 
 Each stage is one specden-train run. Its output, checkpoint, log and stamp live in
 WORK/<recipe>/ (default $SPECDEN_DATA/train, $SPECDEN_DATA defaulting to
@@ -15,6 +17,14 @@ checkpoint resumes from it (specden-train's resume is exact); anything else star
 Data roots in a recipe: "dataset:SUB" is $SPECDEN_DATASET/SUB (the pbrt-v4 dataset,
 default ../shared/dataset beside the repository), "cache:SUB" is $SPECDEN_DATA/renders/SUB
 (our own renders, scripts/render/render_missing.sh), "path:DIR" is DIR as given (tests).
+
+A stage starts from an earlier stage ("init": "aio10"), another recipe's ("mc/mc4"), or a
+committed weights file ("models/aio.safetensors@<commit>", read with git from this clone), so
+that a stage can run in one session from what is committed. A stage may name data of its own
+("data", the keys of the recipe's), in place of the recipe's. The exported file's metadata
+names the recipe and stage, the stage's options' checksum and its start's; --check holds each
+shipped file to its stage without training (files from before recipes recorded that are listed
+as such, and pass).
 """
 import argparse
 import hashlib
@@ -26,7 +36,7 @@ import sys
 
 REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..'))
 # Recipe keys that are not specden-train options.
-STAGE_KEYS = {'name', 'init', 'ships', 'note', 'threads'}
+STAGE_KEYS = {'name', 'init', 'ships', 'note', 'threads', 'data'}
 RECIPE_KEYS = {'name', 'description', 'role', 'data', 'defaults', 'stages', 'history'}
 DATA_KEYS = {'train', 'realisations', 'val_scenes', 'grey_scenes'}
 
@@ -86,7 +96,14 @@ def check_recipe(r, path):
             fail(f'{path}: every stage needs a "name" and "steps": {s}')
         if s['name'] in names:
             fail(f'{path}: two stages named "{s["name"]}"')
-        if s.get('init') and '/' not in s['init'] and s['init'] not in names:
+        for k in s.get('data', {}):
+            if k not in DATA_KEYS:
+                fail(f'{path}: stage "{s["name"]}": data: unknown key "{k}"')
+        if 'data' in s and not s['data'].get('train'):
+            fail(f'{path}: stage "{s["name"]}": data.train names no folder')
+        if s.get('init') and '@' in s['init']:
+            pass  # a committed file: checked when it is read
+        elif s.get('init') and '/' not in s['init'] and s['init'] not in names:
             fail(f'{path}: stage "{s["name"]}" starts from "{s["init"]}", which is not an earlier stage')
         names.add(s['name'])
 
@@ -103,10 +120,15 @@ def sha256_file(path, memo):
     return memo[key]
 
 
-def data_files(recipe):
+def stage_data(recipe, stage):
+    """The data a stage reads: its own, else the recipe's."""
+    return stage.get('data') or recipe['data']
+
+
+def data_files(data):
     """(label, path) of every image the trainer may read, in a stable order."""
     out = []
-    roots = [('train', s) for s in recipe['data']['train']] + [('realisations', s) for s in recipe['data'].get('realisations', [])]
+    roots = [('train', s) for s in data['train']] + [('realisations', s) for s in data.get('realisations', [])]
     for kind, spec in roots:
         root = resolve_root(spec)
         if not os.path.isdir(root):
@@ -122,10 +144,10 @@ def data_files(recipe):
     return out
 
 
-def data_checksum(recipe, memo):
-    files = data_files(recipe)
+def data_checksum(data, memo):
+    files = data_files(data)
     if not files:
-        fail('the recipe\'s data folders hold no scene')
+        fail('the data folders hold no scene')
     lines = ''.join(f'{label} {sha256_file(p, memo)}\n' for label, p in files)
     return hashlib.sha256(lines.encode()).hexdigest(), len(files)
 
@@ -136,16 +158,39 @@ def stage_options(recipe, stage):
     return opts
 
 
-def command(train, recipe, stage, opts, out, ckpt, init_file, meta):
+def committed_file(spec, work, memo):
+    """PATH@COMMIT: the file as committed, copied into the work folder once."""
+    path, _, commit = spec.rpartition('@')
+    if not path or not commit:
+        fail(f'init "{spec}": expected PATH@COMMIT')
+    out = os.path.join(work, 'init-' + path.replace('/', '_') + '@' + commit)
+    if not os.path.exists(out):
+        try:
+            blob = subprocess.run(['git', '-C', REPO, 'show', f'{commit}:{path}'], check=True,
+                                  capture_output=True).stdout
+        except (OSError, subprocess.CalledProcessError) as e:
+            err = getattr(e, 'stderr', b'') or b''
+            fail(f'init "{spec}": git cannot read {path} at {commit}: {err.decode(errors="replace").strip() or e}')
+        with open(out + '.tmp', 'wb') as f:
+            f.write(blob)
+        os.replace(out + '.tmp', out)
+    return out
+
+
+def options_sha(opts, data):
+    return hashlib.sha256(json.dumps({'options': opts, 'data': data}, sort_keys=True).encode()).hexdigest()
+
+
+def command(train, data, stage, opts, out, ckpt, init_file, meta):
     cmd = [train]
-    for spec in recipe['data']['train']:
+    for spec in data['train']:
         cmd += ['--data', resolve_root(spec)]
-    for spec in recipe['data'].get('realisations', []):
+    for spec in data.get('realisations', []):
         cmd += ['--realisations', resolve_root(spec)]
-    if 'val_scenes' in recipe['data']:
-        cmd += ['--val-scenes', recipe['data']['val_scenes']]
-    if 'grey_scenes' in recipe['data']:
-        cmd += ['--grey-scenes', recipe['data']['grey_scenes']]
+    if 'val_scenes' in data:
+        cmd += ['--val-scenes', data['val_scenes']]
+    if 'grey_scenes' in data:
+        cmd += ['--grey-scenes', data['grey_scenes']]
     for k, v in opts.items():
         flag = '--' + k.replace('_', '-')
         if v is True:
@@ -176,13 +221,21 @@ def run_recipe(a, name_or_file, until=None, depth=0, folder=None):
     os.makedirs(work, exist_ok=True)
     memo_path = os.path.join(work, 'checksums.json')
     memo = json.load(open(memo_path)) if os.path.exists(memo_path) else {}
-    data_sha, nfiles = data_checksum(recipe, memo)
-    with open(memo_path + '.tmp', 'w') as f:
-        json.dump(memo, f)
-    os.replace(memo_path + '.tmp', memo_path)
     version = trainer_version(a.train)
     print(f'reproduce: recipe {recipe["name"]} ({os.path.relpath(path, REPO)}, sha256 {recipe_sha[:12]}); '
-          f'data: {nfiles} images, list sha256 {data_sha[:12]}; work {work}', flush=True)
+          f'work {work}', flush=True)
+    data_shas = {}
+
+    def checksum_of(data):
+        key = json.dumps(data, sort_keys=True)
+        if key not in data_shas:
+            data_shas[key] = data_checksum(data, memo)
+            with open(memo_path + '.tmp', 'w') as f:
+                json.dump(memo, f)
+            os.replace(memo_path + '.tmp', memo_path)
+            print(f'reproduce: data {", ".join(data["train"])}: {data_shas[key][1]} images, '
+                  f'list sha256 {data_shas[key][0][:12]}', flush=True)
+        return data_shas[key][0]
     stop_stage, _, stop_step = a.stop_at.partition(':')
 
     done = {}
@@ -191,8 +244,14 @@ def run_recipe(a, name_or_file, until=None, depth=0, folder=None):
         opts = stage_options(recipe, stage)
         out = os.path.join(work, name + '.safetensors')
         ckpt = os.path.join(work, name + '.ckpt')
+        if depth == 0 and a.stage and name != a.stage:
+            done[name] = out  # not run: a later stage that starts from it needs it made first
+            continue
         init = stage.get('init')
-        if init and '/' in init:  # another recipe's stage: run that recipe up to it first
+        data = stage_data(recipe, stage)
+        if init and '@' in init:  # a committed weights file
+            init_file = committed_file(init, work, memo)
+        elif init and '/' in init:  # another recipe's stage: run that recipe up to it first
             other, _, other_stage = init.partition('/')
             outputs = run_recipe(a, other, other_stage, depth + 1, os.path.dirname(path))
             if outputs is None:
@@ -200,11 +259,15 @@ def run_recipe(a, name_or_file, until=None, depth=0, folder=None):
             init_file = outputs[other_stage]
         else:
             init_file = done[init] if init else None
+            if init_file and a.stage and not os.path.exists(init_file):
+                fail(f'{recipe["name"]}/{name} starts from {init}, which is not made yet ({init_file})')
         init_sha = sha256_file(init_file, memo) if init_file and os.path.exists(init_file) else '-'
-        meta = {'recipe': f'{recipe["name"]}/{name}', 'recipe_sha256': recipe_sha, 'data_sha256': data_sha}
+        data_sha = checksum_of(data)
+        meta = {'recipe': f'{recipe["name"]}/{name}', 'recipe_sha256': recipe_sha, 'data_sha256': data_sha,
+                'stage_sha256': options_sha(opts, data), 'init': init or '-', 'init_sha256': init_sha}
         # What the stage's result depends on. The trainer's build is recorded, not compared:
         # a rebuilt binary trains the same way, and a finished stage stays finished.
-        stamp = {'options': opts, 'data': recipe['data'], 'init_sha256': init_sha, 'data_sha256': data_sha}
+        stamp = {'options': opts, 'data': data, 'init_sha256': init_sha, 'data_sha256': data_sha}
         stamp_path = os.path.join(work, name + '.stamp')
         try:
             old = json.load(open(stamp_path))
@@ -216,7 +279,7 @@ def run_recipe(a, name_or_file, until=None, depth=0, folder=None):
         if same and os.path.exists(out):
             print(f'reproduce: {recipe["name"]}/{name}: done, skipped', flush=True)
         else:
-            cmd = command(a.train, recipe, stage, opts, out, ckpt, init_file, meta)
+            cmd = command(a.train, data, stage, opts, out, ckpt, init_file, meta)
             if same and os.path.exists(ckpt):
                 cmd += ['--resume', ckpt]
                 print(f'reproduce: {recipe["name"]}/{name}: resuming from {ckpt}', flush=True)
@@ -247,6 +310,11 @@ def run_recipe(a, name_or_file, until=None, depth=0, folder=None):
             return done
     if until:
         fail(f'{recipe["name"]}: no stage "{until}"')
+    if depth == 0 and a.stage:
+        if a.stage not in done:
+            fail(f'{recipe["name"]}: no stage "{a.stage}"')
+        print(f'reproduce: stage {recipe["name"]}/{a.stage} complete: {done[a.stage]}', flush=True)
+        return done
     if depth == 0 and a.install and not a.dry_run:
         for stage in recipe['stages']:
             if stage.get('ships'):
@@ -258,16 +326,80 @@ def run_recipe(a, name_or_file, until=None, depth=0, folder=None):
     return done
 
 
+def safetensors_metadata(path):
+    import struct
+    try:
+        with open(path, 'rb') as f:
+            n = struct.unpack('<Q', f.read(8))[0]
+            return json.loads(f.read(n)).get('__metadata__', {})
+    except (OSError, ValueError, struct.error) as e:
+        fail(f'{path}: not a readable safetensors file ({e})')
+
+
+def check_recipe_files(name_or_file):
+    """Holds each shipped file of a recipe to its stage; returns the number of mismatches."""
+    recipe, path, _ = load_recipe(name_or_file)
+    bad = 0
+    for stage in recipe['stages']:
+        if not stage.get('ships'):
+            continue
+        shipped = os.path.join(REPO, stage['ships'])
+        label = f'{recipe["name"]}/{stage["name"]} -> {stage["ships"]}'
+        if not os.path.exists(shipped):
+            print(f'check: {label}: MISSING')
+            bad += 1
+            continue
+        meta = safetensors_metadata(shipped)
+        if 'recipe' not in meta:
+            print(f'check: {label}: from before recipes recorded their stage (provenance: '
+                  f'{meta.get("provenance", "none")[:80]}...)')
+            continue
+        problems = []
+        if meta['recipe'] != f'{recipe["name"]}/{stage["name"]}':
+            problems.append(f'made by stage {meta["recipe"]}')
+        opts, data = stage_options(recipe, stage), stage_data(recipe, stage)
+        if meta.get('stage_sha256') != options_sha(opts, data):
+            problems.append("the stage's options or data changed since it was trained")
+        init = stage.get('init') or '-'
+        if meta.get('init') != init:
+            problems.append(f'started from {meta.get("init")}, the recipe says {init}')
+        elif '@' in init:
+            ipath, _, commit = init.rpartition('@')
+            try:
+                blob = subprocess.run(['git', '-C', REPO, 'show', f'{commit}:{ipath}'], check=True,
+                                      capture_output=True).stdout
+                if hashlib.sha256(blob).hexdigest() != meta.get('init_sha256'):
+                    problems.append(f'its start is not {init}')
+            except (OSError, subprocess.CalledProcessError):
+                problems.append(f'{init} cannot be read from this clone')
+        if problems:
+            print(f'check: {label}: MISMATCH: ' + '; '.join(problems))
+            bad += 1
+        else:
+            print(f'check: {label}: matches (data list sha256 {meta.get("data_sha256", "?")[:12]})')
+    return bad
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    ap.add_argument('recipe')
+    ap.add_argument('recipe', nargs='?', default='all', help='a recipe name or file; "all" with --check')
+    ap.add_argument('--check', action='store_true',
+                    help="hold each shipped file to its recipe stage, without training; exit 1 on a mismatch")
     ap.add_argument('--install', action='store_true', help='copy the shipped stages into the repository')
     ap.add_argument('--dry-run', action='store_true', help='print the commands and what would be skipped')
     ap.add_argument('--stop-at', default='', help='STAGE:STEP: stop that stage there with a checkpoint (a job with a time limit)')
     ap.add_argument('--train', default=os.path.join(REPO, 'build', 'plugin', 'specden-train'))
     ap.add_argument('--work', default=os.path.join(data_home(), 'train'))
+    ap.add_argument('--stage', default='', help='run this stage alone (one that starts from a committed file, or '
+                    'from a stage already made in the work folder)')
     ap.add_argument('--threads', type=int, default=0, help="OpenMP threads (default: the recipe's, else all)")
     a = ap.parse_args()
+    if a.check:
+        folder = os.path.join(REPO, 'models', 'recipes')
+        names = sorted(f[:-5] for f in os.listdir(folder) if f.endswith('.json')) if a.recipe == 'all' else [a.recipe]
+        sys.exit(1 if sum(check_recipe_files(n) for n in names) else 0)
+    if a.recipe == 'all':
+        fail('name a recipe to run')
     run_recipe(a, a.recipe)
 
 
