@@ -26,6 +26,8 @@ add_library(specden_core STATIC
   image/band_metrics.cpp
   image/colour_anchor.cpp
   image/demodulation.cpp
+  image/emitter_passthrough.cpp
+  image/gamut_compression.cpp
   image/grey_gate.cpp
   image/image_stats.cpp
   image/input_process.cpp

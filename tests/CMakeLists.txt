@@ -13,6 +13,7 @@ add_executable(specden_tests
   demodulation_test.cpp
   grey_test.cpp
   grey_gate_test.cpp
+  gamut_compression_test.cpp
   kernel_filter_test.cpp
   kernel_network_test.cpp
   layers_test.cpp

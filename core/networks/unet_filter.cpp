@@ -67,6 +67,10 @@ std::string FilterReport::summary() const
     if (passes > 1) s << ", averaged over " << passes << " rotations of R, G, B";
     if (grey_gated_pixels > 0) s << ", grey gate on " << grey_gated_pixels << " pixels without colour around them";
     if (anchored_pixels >= 0) s << ", colour anchored to the input on " << anchored_pixels << " pixels";
+    if (gamut_compressed_pixels > 0)
+        s << ", " << gamut_compressed_pixels << " pixels outside the gamut taken inside for the network (saturation x"
+          << min_gamut_scale << " at the least) and back";
+    if (emitter_pixels > 0) s << ", " << emitter_pixels << " pixels of emitters seen directly taken from the input";
     if (!precision_probe.empty()) s << "\n  " << precision_probe;
     for (const std::string& k : kernels)
         s << "\n  " << k;
@@ -141,11 +145,32 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     if (f.depth && !in.depth.empty()) report.depth_non_finite = count_non_finite(in.depth);
     if (f.variance && !in.variance.empty()) report.variance_non_finite = count_non_finite(in.variance);
 
-    // A demodulating network sees colour ÷ albedo everywhere, exposure included.
+    // Out-of-gamut colour taken inside for the network, the anchor and the gate; the
+    // output goes back by the same scales at the end.
     InputImages net_in = in;
+    std::vector<float> gamut_scales_px, compressed;
+    if (m_options.compress_gamut) {
+        gamut_scales_px = gamut_scales(in.color, m_options.gamut);
+        if (any_out_of_gamut(gamut_scales_px)) {
+            compressed.resize(size_t(width) * height * 3);
+            for (int y = 0; y < height; ++y)
+                for (int x = 0; x < width; ++x) std::copy_n(in.color.at(x, y), 3, &compressed[(size_t(y) * width + x) * 3]);
+            net_in.color = ImageView::packed(compressed.data(), width, height, 3);
+            compress_gamut(net_in.color, gamut_scales_px);
+            for (float s : gamut_scales_px)
+                if (s < 1.f) {
+                    ++report.gamut_compressed_pixels;
+                    report.min_gamut_scale = std::min(report.min_gamut_scale, s);
+                }
+        } else {
+            gamut_scales_px.clear();
+        }
+    }
+    const ImageView colour_in = net_in.color;  // what the anchor and the gate compare with
+    // A demodulating network sees colour ÷ albedo everywhere, exposure included.
     std::vector<float> demod;
     if (m_model.demodulates()) {
-        demod = demodulated(in.color, in.albedo);
+        demod = demodulated(colour_in, in.albedo);
         net_in.color = ImageView::packed(demod.data(), width, height, 3);
     }
     InputScale scale;
@@ -223,11 +248,14 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     // Before the gate, which then keeps a grey region exactly grey.
     if (m_options.anchor_colour)
         report.anchored_pixels =
-            anchor_colour(in.color, dst, auto_exposure(dst), m_options.anchor, &m_anchor_scratch);
+            anchor_colour(colour_in, dst, auto_exposure(dst), m_options.anchor, &m_anchor_scratch);
     // After the rotations too: they make a wholly grey input grey, the gate also a
     // grey region beside coloured ones. A kernel-predicting network is grey already.
     if (m_options.keep_grey && !m_model.net().kernel_predicting())
-        report.grey_gated_pixels = apply_grey_gate(in.color, dst);
+        report.grey_gated_pixels = apply_grey_gate(colour_in, dst);
+    if (!gamut_scales_px.empty()) expand_gamut(dst, gamut_scales_px);
+    if (m_options.pass_emitters)
+        report.emitter_pixels = pass_emitters_through(in.color, dst, auto_exposure(in.color), m_options.emitters);
     if (!staging.empty())
         for (int y = 0; y < height; ++y)
             for (int x = 0; x < width; ++x)

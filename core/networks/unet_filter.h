@@ -3,6 +3,8 @@
 #pragma once
 
 #include "core/image/colour_anchor.h"
+#include "core/image/emitter_passthrough.h"
+#include "core/image/gamut_compression.h"
 #include "core/engine/engine.h"
 #include "core/image/image_stats.h"
 #include "core/networks/model.h"
@@ -40,6 +42,14 @@ struct FilterOptions {
     /// they differ by more than its noise (colour_anchor.h).
     bool anchor_colour = false;
     ColourAnchor anchor;
+    /// Take colours outside the gamut (a negative channel in the input's local mean)
+    /// inside it for the network and back after (gamut_compression.h).
+    bool compress_gamut = true;
+    GamutCompression gamut;
+    /// Light sources seen directly taken from the input, smoothed within themselves
+    /// (emitter_passthrough.h).
+    bool pass_emitters = true;
+    EmitterPassthrough emitters;
     /// Called after each tile; long runs show it, and it may cancel them.
     TileProgress progress;
 };
@@ -51,6 +61,9 @@ struct FilterReport {
     int passes = 1;            ///< 3 with rotate_channels
     int64_t grey_gated_pixels = 0;  ///< output pixels whose chroma the grey gate reduced
     int64_t anchored_pixels = -1;   ///< pixels the colour anchor changed (-1: it did not run)
+    int64_t gamut_compressed_pixels = 0;  ///< pixels taken inside the gamut for the network and back
+    float min_gamut_scale = 1.f;         ///< the strongest desaturation among them
+    int64_t emitter_pixels = 0;          ///< pixels of directly seen emitters taken from the input
     std::string precision_probe;  ///< with Precision::Auto: what was measured and chosen
     double build_seconds = 0;  ///< building and allocating the network (0 when kept from the last run)
     double run_seconds = 0;    ///< the whole execute(), build included

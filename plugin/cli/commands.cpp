@@ -157,6 +157,8 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     if (m.count("varmodel")) opt.variance_model = m.at("varmodel");
     if (m.count("symmetric")) opt.symmetric = to_switch("--denoise", "symmetric", m.at("symmetric"));
     if (m.count("anchor")) opt.anchor = to_switch("--denoise", "anchor", m.at("anchor"));
+    if (m.count("gamut")) opt.gamut = to_switch("--denoise", "gamut", m.at("gamut"));
+    if (m.count("emitters")) opt.emitters = to_switch("--denoise", "emitters", m.at("emitters"));
     if (m.count("precision")) opt.precision = m.at("precision");
     if (m.count("exposure")) opt.exposure = to_float("--denoise", "exposure", m.at("exposure"));
     if (m.count("maxmem"))
@@ -309,6 +311,8 @@ const std::vector<Command>& commands()
           {"variancech", "names", "discovered", "per-sample variance channels, e.g. Variance.R,Variance.G,Variance.B"},
           {"spp", "N", "samplesPerPixel", "samples per pixel, which turn variance into the pixel's noise"},
           {"symmetric", "0|1", "1 (0 in mode fast)", "average the colour network over the rotations of R, G, B: a better colour estimate at 3x its cost (grey stays grey either way)"},
+          {"gamut", "0|1", "1", "take out-of-gamut colour (narrow-band light: a negative channel) inside the gamut for the networks and back, keeping its luminance and saturation"},
+          {"emitters", "0|1", "1", "take light sources seen directly from the input, smoothed within themselves, where the networks would dim or tint them"},
           {"anchor", "0|1", "1", "take the colour network's local mean colour and luminance back to the input's where they differ by more than its noise (mode fast: 0 is about 1.7x faster and paints colour)"},
           {"varmodel", "path|none", "none (no variance model ships)", "SRd weights trained with the variance feature, used for renders that have variance"},
           {"temporal", "0|1", "1 in a sequence", "blend frame N-1's output (read from its -o file), warped along the motion, into frame N: no shimmer from frame to frame"},

@@ -71,6 +71,8 @@ int run_eval(const std::vector<std::string>& args)
     ap.arg("--model FILE").help("SRd weights (default: shipped srd)").defaultval("");
     ap.arg("--variance-model FILE").dest("variance_model").help("SRd weights trained with variance, for renders that have it (none ships)").defaultval("");
     ap.arg("--anchor 0|1").help("Anchor the colour networks' local mean colour and luminance to the input's (see --denoise:anchor)").defaultval("1");
+    ap.arg("--gamut 0|1").help("Take out-of-gamut colour inside the gamut for the networks (see --denoise:gamut)").defaultval("1");
+    ap.arg("--emitters 0|1").help("Light sources seen directly from the input (see --denoise:emitters)").defaultval("1");
     ap.arg("--symmetric 0|1").help("Average the colour networks over the rotations of R, G, B (see --denoise:symmetric; default as there)").defaultval("auto");
     ap.arg("--mc-model FILE").dest("mc_model").help("Secondary denoiser weights (default: shipped mc)").defaultval("");
     ap.arg("--fast-model FILE").dest("fast_model").help("Preview network weights: adds its row (default: models/fast.safetensors if present)").defaultval("");
@@ -131,6 +133,10 @@ int run_eval(const std::vector<std::string>& args)
     if (ap["anchor"].get() != "0" && ap["anchor"].get() != "1")
         SPECDEN_ERROR("--anchor ", ap["anchor"].get(), ": expected 0 or 1");
     opt.anchor = ap["anchor"].get() == "1" ? 1 : 0;
+    for (const char* name : {"gamut", "emitters"})
+        if (ap[name].get() != "0" && ap[name].get() != "1") SPECDEN_ERROR("--", name, " ", ap[name].get(), ": expected 0 or 1");
+    opt.gamut = ap["gamut"].get() == "1";
+    opt.emitters = ap["emitters"].get() == "1";
     opt.single_model = ap["single_model"].get();
     opt.fast_model = ap["fast_model"].get();
     opt.precision = ap["precision"].get();

@@ -126,6 +126,8 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("--checkpoint-every N").dest("checkpoint_every").help("Checkpoint every N steps").defaultval(100);
     ap.arg("--stop-at STEP").dest("stop_at").help("End this run after STEP with a checkpoint and no export, to resume later (jobs with a time limit)").defaultval(0);
     ap.arg("--resume FILE").help("Continue from a checkpoint").defaultval("");
+    ap.arg("--gamut-compression").dest("gamut_compression").store_true()
+        .help("Train on colour and reference taken inside the gamut as inference takes them (out-of-gamut light)");
     ap.arg("--demodulate").store_true().help("Denoise colour divided by the albedo and multiply it back (kept texture; the model then needs albedo)");
     ap.arg("--init FILE").help("Start from these weights instead of He initialisation").defaultval("");
     ap.arg("--init-backbone FILE").dest("init_backbone")
@@ -262,6 +264,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     dopt.grey_scenes = ap["grey_scenes"].get();
     dopt.features = initial.features();
     dopt.demodulate = initial.demodulates();
+    dopt.compress_gamut = ap["gamut_compression"].get<int>() != 0;
     dopt.seed = seed;
     std::string data_names;  // folder names, for the log and the model's provenance
     for (const std::string& d : data) {
@@ -353,11 +356,12 @@ int run(int argc, const char** argv, core::train::Collective* processes)
 
     char provenance[1024];
     std::snprintf(provenance, sizeof provenance,
-                  "specden-train: dataset %s (%zu scenes, %zu with achromatic targets, validation %s); loss %s; %s; %lld steps, batch %d, "
+                  "specden-train: dataset %s (%zu scenes, %zu with achromatic targets, validation %s)%s; loss %s; %s; %lld steps, batch %d, "
                   "crop %d, lr %.3g, warm-up %lld, seed %u; this run %.0f s on %d process(es) at %.1f samples/s; final training "
                   "loss %.5f; validation PSNR %.3f dB, SSIM %.4f over %d images",
                   data_names.c_str(), dataset.scene_count(), dataset.grey_scene_count(),
-                  dopt.val_scenes.empty() ? "none" : dopt.val_scenes.c_str(), loss_text.c_str(),
+                  dopt.val_scenes.empty() ? "none" : dopt.val_scenes.c_str(),
+                  dopt.compress_gamut ? ", taken inside the gamut" : "", loss_text.c_str(),
                   core::name_of(trainer.dtype()),
                   (long long)steps, to.batch, to.crop, to.adam.learning_rate, (long long)to.adam.warmup_steps, seed,
                   wall, ranks, double(steps - first) * to.batch / wall, last_loss, v.psnr, v.ssim, v.images);

@@ -2,12 +2,15 @@
 #include "plugin/eval/eval.h"
 
 #include "core/util/error.h"
+#include "core/image/emitter_passthrough.h"
 #include "core/image/image_stats.h"
+#include "core/image/luminance.h"
 #include "core/image/metrics.h"
 #include "plugin/steps/prepare.h"
 
 #include <OpenImageIO/strutil.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -26,6 +29,10 @@ using core::ImageView;
 
 /// A reference prepared once for every row: its display images and YUV split, and
 /// with a second reference, their mean and the noise terms that correct the scores.
+/// Exposed luminance above which a pixel of the reference (and three of its
+/// neighbours) counts as an emitter seen directly: where --denoise:emitters takes over.
+constexpr float emitter_threshold = core::EmitterPassthrough{}.full;
+
 struct Reference {
     int w = 0, h = 0;
     float exposure = 1;
@@ -33,6 +40,8 @@ struct Reference {
     std::vector<float> display, yuv;              ///< of a
     bool two = false;
     std::vector<float> display_b, yuv_b, mean_display, mean_yuv;
+    double mean_luma = 0;           ///< of a, linear
+    std::vector<char> emitter;      ///< a's emitters seen directly
     // |a - b|^2 / 4 of each squared-error column: the variance of the mean of a and b.
     double noise_mse = 0, noise_luma = 0, noise_chroma = 0, noise_shift = 0;
 
@@ -45,6 +54,10 @@ struct Reference {
         exposure = core::auto_exposure(ImageView::packed(ref.data(), w, h, 3));
         display = core::display_from_linear(ImageView::packed(ref.data(), w, h, 3), exposure);
         yuv = to_yuv(display, split);
+        mean_luma = mean_luminance(ref, nullptr);
+        const std::vector<float> bright = core::emitter_brightness(ImageView::packed(ref.data(), w, h, 3), exposure);
+        emitter.resize(bright.size());
+        for (size_t i = 0; i < bright.size(); ++i) emitter[i] = bright[i] > emitter_threshold;
         if (!ref_b) return;
         two = true;
         display_b = core::display_from_linear(ImageView::packed(ref_b->data(), w, h, 3), exposure);
@@ -59,6 +72,19 @@ struct Reference {
         noise_luma = core::channel_mse(yuv, yuv_b, 3, 0) / 4;
         noise_chroma = core::chroma_mse(yuv, yuv_b) / 4;
         noise_shift = core::colour_shift(yuv, yuv_b, w, h) / 4;
+    }
+
+    /// Mean linear Rec.709 luminance of `rgb`, over `mask`'s pixels where given.
+    double mean_luminance(const std::vector<float>& rgb, const std::vector<char>* mask) const
+    {
+        double sum = 0;
+        size_t n = 0;
+        for (size_t i = 0; i < size_t(w) * h; ++i)
+            if (!mask || (*mask)[i]) {
+                const double v = core::rec709_luminance(&rgb[i * 3]);
+                if (std::isfinite(v)) sum += v, ++n;
+            }
+        return n ? sum / double(n) : std::nan("");
     }
 
     /// The display images' BT.709 split: the matrix applies to 0..255 values as is.
@@ -88,6 +114,9 @@ MetricRow measure(const std::string& section, const std::string& name, std::vect
     r.chroma_mse = core::chroma_mse(yuv, ref.yuv);
     r.colour_shift = core::colour_shift(yuv, ref.yuv, w, h);
     const core::DetailScores detail = core::detail_scores(yuv, ref.yuv, w, h, 3, 0);
+    r.light = ref.mean_luma > 0 ? ref.mean_luminance(rgb, nullptr) / ref.mean_luma : std::nan("");
+    if (std::any_of(ref.emitter.begin(), ref.emitter.end(), [](char e) { return e != 0; }))
+        r.emitter_light = ref.mean_luminance(rgb, &ref.emitter) / ref.mean_luminance(*ref.linear, &ref.emitter);
     r.detail_energy = detail.energy_ratio;
     r.detail_corr = detail.correlation;
     // The swaps with ground truth carry reference a's own noise, which the correction
@@ -349,6 +378,8 @@ std::vector<MetricRow> average_rows(const std::vector<std::vector<MetricRow>>& p
         MetricRow& m = mean[r];
         m.section = per_image.front()[r].section;
         m.name = per_image.front()[r].name;
+        double emitter_sum = 0;
+        int emitter_images = 0;
         for (const auto& rows : per_image) {
             m.mse += rows[r].mse;
             m.psnr += rows[r].psnr;
@@ -359,6 +390,11 @@ std::vector<MetricRow> average_rows(const std::vector<std::vector<MetricRow>>& p
             m.detail_energy += rows[r].detail_energy;
             m.detail_corr += rows[r].detail_corr;
             m.colour_shift += rows[r].colour_shift;
+            m.light += rows[r].light;
+            if (!std::isnan(rows[r].emitter_light)) {
+                emitter_sum += rows[r].emitter_light;
+                ++emitter_images;
+            }
             const MetricRow::Truth& t = rows[r].truth;
             if (t.images == 0) continue;
             MetricRow::Truth& mt = m.truth;
@@ -370,7 +406,8 @@ std::vector<MetricRow> average_rows(const std::vector<std::vector<MetricRow>>& p
         }
         const double n = double(per_image.size());
         m.mse /= n, m.psnr /= n, m.ssim /= n, m.luma_mse /= n, m.chroma_mse /= n, m.rel_mse /= n;
-        m.detail_energy /= n, m.detail_corr /= n, m.colour_shift /= n;
+        m.detail_energy /= n, m.detail_corr /= n, m.colour_shift /= n, m.light /= n;
+        m.emitter_light = emitter_images ? emitter_sum / emitter_images : std::nan("");
         if (MetricRow::Truth& mt = m.truth; mt.images > 0) {
             const double k = mt.images;
             mt.mse /= k, mt.psnr /= k, mt.luma_mse /= k, mt.chroma_mse /= k, mt.colour_shift /= k;
@@ -403,14 +440,16 @@ std::string format_eval(const std::vector<EvalGroup>& groups, const std::string&
     if (format == "md") {
         for (const EvalGroup& g : groups) {
             out += "### " + g.label + " (" + std::to_string(g.images) + " images)\n\n";
-            out += "| | output | MSE | PSNR | SSIM | L MSE | C MSE | colour shift | relMSE | detail energy | detail corr |\n";
-            out += "|---|---|---|---|---|---|---|---|---|---|---|\n";
+            out += "| | output | MSE | PSNR | SSIM | L MSE | C MSE | colour shift | relMSE | detail energy | detail corr | "
+                   "light | emitters |\n";
+            out += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
             for (const MetricRow& r : g.mean)
                 out += "| " + r.section + " | " + r.name + " | " + number(r.mse, 3) + " | " +
                        number(r.psnr, 3) + " | " + number(r.ssim, 3) + " | " +
                        number(r.luma_mse, 3) + " | " + number(r.chroma_mse, 3) + " | " +
                        number(r.colour_shift, 3) + " | " + number(r.rel_mse, 4) + " | " +
-                       number(r.detail_energy, 3) + " | " + number(r.detail_corr, 3) + " |\n";
+                       number(r.detail_energy, 3) + " | " + number(r.detail_corr, 3) + " | " + number(r.light, 3) +
+                       " | " + (std::isnan(r.emitter_light) ? "" : number(r.emitter_light, 3)) + " |\n";
             out += "\n";
             if (g.mean.front().truth.images == 0) continue;
             out += "#### " + g.label + ", against the truth (noise-corrected with a second reference, " +
@@ -436,7 +475,7 @@ std::string format_eval(const std::vector<EvalGroup>& groups, const std::string&
         out = "group,images,section,output,mse,psnr,ssim,luma_mse,chroma_mse,rel_mse,detail_energy,detail_corr,"
               "colour_shift,truth_images,truth_mse,truth_psnr,truth_luma_mse,truth_chroma_mse,truth_colour_shift,"
               "truth_detail_energy,truth_detail_corr,ref_noise_share_mse,ref_noise_share_chroma_mse,"
-              "ref_noise_share_colour_shift\n";
+              "ref_noise_share_colour_shift,light,emitter_light\n";
         for (const EvalGroup& g : groups)
             for (const MetricRow& r : g.mean) {
                 const MetricRow::Truth& t = r.truth;
@@ -447,8 +486,10 @@ std::string format_eval(const std::vector<EvalGroup>& groups, const std::string&
                        number(r.detail_corr, 4) + "," + number(r.colour_shift, 4) + "," +
                        std::to_string(t.images);
                 // Empty fields where no image of the group has a second reference.
+                const std::string light = "," + number(r.light, 4) + "," +
+                                          (std::isnan(r.emitter_light) ? "" : number(r.emitter_light, 4)) + "\n";
                 if (t.images == 0) {
-                    out += ",,,,,,,,,,\n";
+                    out += ",,,,,,,,,," + light;
                     continue;
                 }
                 out += "," + number(t.mse, 4) + "," + number(t.psnr, 4) + "," + number(t.luma_mse, 4) + "," +
@@ -456,7 +497,7 @@ std::string format_eval(const std::vector<EvalGroup>& groups, const std::string&
                        number(t.detail_energy, 4) + "," + number(t.detail_corr, 4) + "," +
                        number(noise_share(t.mse, t.raw_mse), 4) + "," +
                        number(noise_share(t.chroma_mse, t.raw_chroma_mse), 4) + "," +
-                       number(noise_share(t.colour_shift, t.raw_colour_shift), 4) + "\n";
+                       number(noise_share(t.colour_shift, t.raw_colour_shift), 4) + light;
             }
     } else if (format == "json") {
         // JSON has no infinity: an infinite PSNR is the string "inf".
@@ -475,7 +516,8 @@ std::string format_eval(const std::vector<EvalGroup>& groups, const std::string&
                        ",\"chroma_mse\":" + num(r.chroma_mse, 4) + ",\"rel_mse\":" +
                        num(r.rel_mse, 5) + ",\"detail_energy\":" + num(r.detail_energy, 4) +
                        ",\"detail_corr\":" + num(r.detail_corr, 4) +
-                       ",\"colour_shift\":" + num(r.colour_shift, 4);
+                       ",\"colour_shift\":" + num(r.colour_shift, 4) + ",\"light\":" + num(r.light, 4) +
+                       (std::isnan(r.emitter_light) ? "" : ",\"emitter_light\":" + num(r.emitter_light, 4));
                 if (t.images > 0)
                     out += ",\"truth\":{\"images\":" + std::to_string(t.images) + ",\"mse\":" + num(t.mse, 4) +
                            ",\"psnr\":" + num(t.psnr, 4) + ",\"luma_mse\":" + num(t.luma_mse, 4) +

@@ -8,6 +8,7 @@
 
 #include <OpenImageIO/imagebuf.h>
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,12 @@ struct MetricRow {
     double detail_energy = 0, detail_corr = 0;
     /// Chroma MSE after a sigma = 4 px blur of both images (core::colour_shift).
     double colour_shift = 0;
+    /// Mean linear luminance against the reference's: light kept (1) or lost. The
+    /// display-scale columns clip what a line spectrum or a lamp puts outside 0..255.
+    double light = 0;
+    /// The same over the reference's emitters seen directly (core::emitter_brightness
+    /// above `emitter_threshold`); NaN where the image has none.
+    double emitter_light = std::nan("");
 
     /// Scores against the truth, estimated from two independent references a, b of
     /// equal spp: each squared error is taken against (a + b) / 2 and the variance of

@@ -353,6 +353,8 @@ std::unique_ptr<pipeline::Pipeline> load_pipeline(const Options& opt, NetworksWa
     for (const pipeline::RoleInfo& role : pipeline::roles())
         po.roles[role.role].symmetric = opt.symmetric < 0 ? role.symmetric_by_default : opt.symmetric > 0;
     po.anchor_colour = opt.anchor != 0;
+    po.filter.compress_gamut = opt.gamut;
+    po.filter.pass_emitters = opt.emitters;
     pipeline::PipelineModels models;
     for (const pipeline::RoleInfo& role : pipeline::roles()) {
         if (!wanted[role.role]) continue;

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "plugin/train/dataset.h"
 
+#include "core/image/gamut_compression.h"
+
 #include "core/image/demodulation.h"
 #include "core/util/error.h"
 #include "core/image/image_stats.h"
@@ -124,13 +126,26 @@ Dataset::Dataset(const DatasetOptions& options) : m_options(options)
             img.variance = std::move(p.variance);
             img.reference = refs[c.ref_path];
             img.scale.exposure = exposures[c.ref_path];
+            if (options.compress_gamut) {
+                // The scales come from this render's input, as at inference; the target
+                // goes through the same ones, so the loss compares like with like.
+                const core::ImageView color = core::ImageView::packed(img.color.data(), img.width, img.height, 3);
+                const std::vector<float> scales = core::gamut_scales(color);
+                if (core::any_out_of_gamut(scales)) {
+                    core::compress_gamut(color, scales);
+                    img.own_reference = *img.reference;
+                    core::compress_gamut(core::ImageView::packed(img.own_reference.data(), img.width, img.height, 3),
+                                         scales);
+                    img.reference = nullptr;
+                }
+            }
             if (options.demodulate) {
                 // Input and target in the space the network sees at inference: both
                 // divided by this render's albedo, exposure from the demodulated target.
                 const core::ImageView albedo = core::ImageView::packed(img.albedo.data(), img.width, img.height, 3);
                 img.color = core::demodulated(core::ImageView::packed(img.color.data(), img.width, img.height, 3), albedo);
-                img.own_reference = core::demodulated(
-                    core::ImageView::packed(const_cast<float*>(img.reference->data()), img.width, img.height, 3), albedo);
+                std::vector<float>& target = img.reference ? const_cast<std::vector<float>&>(*img.reference) : img.own_reference;
+                img.own_reference = core::demodulated(core::ImageView::packed(target.data(), img.width, img.height, 3), albedo);
                 img.reference = nullptr;
                 img.scale.exposure = core::auto_exposure(
                     core::ImageView::packed(img.own_reference.data(), img.width, img.height, 3));

@@ -28,6 +28,9 @@ struct DatasetOptions {
     /// Colour and reference divided by the albedo (see core/demodulation.h), for a
     /// model that demodulates; the albedo is read even if it is not a feature.
     bool demodulate = false;
+    /// Input and reference taken inside the gamut by the scales the input gives
+    /// (core/image/gamut_compression.h), as inference does before the network.
+    bool compress_gamut = false;
     /// Channel names overriding discovery (pbrt-v4's names are found by default).
     Aux channels;
     uint64_t seed = 1;
@@ -39,7 +42,7 @@ struct SceneImage {
     int spp = 0, width = 0, height = 0;
     std::vector<float> color, albedo, normal, depth, variance;
     const std::vector<float>* reference = nullptr;
-    std::vector<float> own_reference;  ///< the reference demodulated by this render's albedo
+    std::vector<float> own_reference;  ///< the reference as this render's input sees it (gamut, albedo)
     core::InputScale scale;  ///< exposure from the reference, depth from this render
 };
 

@@ -111,6 +111,14 @@ struct Options {
     /// and 1: on in every mode ("fast" with wider gain bounds, at about 1.7x the preview's
     /// time); 0: off.
     int anchor = -1;
+    /// Take colours outside the working space's gamut (a negative channel in the
+    /// input's local mean: narrow-band light) inside it for the networks, and the
+    /// output back out by the same amount; off, the networks brighten such light.
+    bool gamut = true;
+    /// Take light sources seen directly (a pixel and three of its neighbours hundreds
+    /// of times mid-grey) from the input, smoothed within themselves, where the
+    /// networks would dim or tint them.
+    bool emitters = true;
     /// Use Aux::previous where it is given (a frame of a sequence); false: every frame
     /// runs as a still.
     bool temporal = true;
