@@ -5,8 +5,8 @@
 #   scripts/make_results.sh [OUTPUT.md]            (default: stdout)
 # Environment:
 #   DATA     the pbrt-v4 dataset folder (default: ../shared/dataset/train beside the repository)
-#   OWN      our own held-out renders 5000-5001, with ref_b.exr (default:
-#            ${SPECDEN_DATA:-$HOME/.cache/specden}/renders/own_val); when it is missing the
+#   OWN      our own held-out renders 5000-5001, with ref_b.exr (default: own_val/ beside
+#            DATA, else ${SPECDEN_DATA:-$HOME/.cache/specden}/renders/own_val); when it is missing the
 #            eight-scene table is left out with a note
 #   SPECDEN  the specden binary (default: build/plugin/specden)
 # The models are the repository's own (SPECDEN_MODELS=models unless set), so an installed
@@ -16,7 +16,9 @@ here=$PWD
 repo=$(cd "$(dirname "$0")/.." && pwd)
 abs() { case $1 in /*) printf '%s\n' "$1" ;; *) printf '%s\n' "$here/$1" ;; esac; }
 data=$(abs "${DATA:-$repo/../shared/dataset/train}")
-own=$(abs "${OWN:-${SPECDEN_DATA:-$HOME/.cache/specden}/renders/own_val}")
+own_default=$(dirname "$data")/own_val
+[ -d "$own_default" ] || own_default=${SPECDEN_DATA:-$HOME/.cache/specden}/renders/own_val
+own=$(abs "${OWN:-$own_default}")
 specden=$(abs "${SPECDEN:-$repo/build/plugin/specden}")
 output=${1:+$(abs "$1")}
 export SPECDEN_MODELS=${SPECDEN_MODELS:-$repo/models}
@@ -181,7 +183,8 @@ specden eval tests/data/texture64_spp0016.exr --ref tests/data/texture64_ref.exr
 ```
 
 `DATA` is the pbrt-v4 dataset (`../shared/dataset/train`), `OWN` our own held-out renders
-(`${SPECDEN_DATA:-$HOME/.cache/specden}/renders/own_val`, see [training.md](training.md)). Each
+(`own_val/` beside it, else `${SPECDEN_DATA:-$HOME/.cache/specden}/renders/own_val`, see
+[training.md](training.md)). Each
 table averages its scenes per image, as `specden eval`'s own tables do, so the command given
 with a table prints the same figures (to more decimals). The models, with the defaults:
 SRd `models/srd.safetensors` and MC `models/mc.safetensors` (merged in `yxy_bt709`, the swaps

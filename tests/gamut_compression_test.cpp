@@ -55,7 +55,7 @@ TEST_CASE("gamut: an image inside the gamut is left bit for bit")
     CHECK(img == before);
 }
 
-TEST_CASE("gamut: line light is taken inside with its luminance, and back exactly; beige is not touched")
+TEST_CASE("gamut: line light is taken inside with its luminance, and back exactly, and beige is not touched")
 {
     std::vector<float> img = half_line_lit(0.3f, 7);
     const std::vector<float> before = img;
@@ -92,6 +92,25 @@ TEST_CASE("gamut: the scales are smooth across the edge of a line-lit region")
     const int y = H / 2;
     for (int x = 1; x < W; ++x) CHECK(std::fabs(s[size_t(y) * W + x] - s[size_t(y) * W + x - 1]) < 0.2f);
     CHECK_THROWS(core::gamut_scales(view(img), core::GamutCompression{4.f, 1.5f, 0.1f}));
+}
+
+TEST_CASE("gamut: coloured speckle whose mean dips below 0 is noise, not narrow-band light")
+{
+    // Dispersion's speckle: blue from +3 to -3.2 from pixel to pixel on a yellow-grey, a mean
+    // of -0.1 in B, far inside the noise of a 4-px window's mean.
+    std::vector<float> img(size_t(W) * H * 3);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            float* p = &img[(size_t(y) * W + x) * 3];
+            p[0] = p[1] = 0.5f;
+            p[2] = (x + y) % 2 ? 3.f : -3.2f;  // a checkerboard: the mean is -0.1 everywhere
+        }
+    const std::vector<float> s = core::gamut_scales(view(img));
+    CHECK(s[size_t(H / 2) * W + W / 2] == 1.f);
+    // Without the noise guard the same image counts as outside.
+    core::GamutCompression unguarded;
+    unguarded.noise_sigmas = 0;
+    CHECK(core::gamut_scales(view(img), unguarded)[size_t(H / 2) * W + W / 2] < 1.f);
 }
 
 TEST_CASE("emitters: a lamp the network dimmed is taken from the input, a firefly and the rest are not")

@@ -11,13 +11,14 @@ namespace specden::core {
 
 namespace {
 
-/// One separable Gaussian pass over `planes` (3 planes of w x h), along x or y, into `out`.
+/// One separable Gaussian pass over `in` (planes of w x h), along x or y, into `out`.
 void gaussian_pass(const std::vector<float>& in, std::vector<float>& out, int w, int h, const std::vector<float>& taps,
                    bool along_x)
 {
     const int r = int(taps.size()) / 2;
+    const int planes = int(in.size() / (size_t(w) * h));
 #pragma omp parallel for collapse(2) schedule(static)
-    for (int c = 0; c < 3; ++c)
+    for (int c = 0; c < planes; ++c)
         for (int y = 0; y < h; ++y) {
             const float* plane = &in[size_t(c) * w * h];
             float* dst = &out[(size_t(c) * h + y) * w];
@@ -52,24 +53,32 @@ void for_scaled_pixels(const ImageView& color, const std::vector<float>& scales,
 
 std::vector<float> gamut_scales(const ImageView& color, const GamutCompression& g)
 {
-    if (!(g.sigma_px > 0) || !(g.margin >= 0 && g.margin < 1) || !(g.min_scale > 0 && g.min_scale <= 1))
+    if (!(g.sigma_px > 0) || !(g.margin >= 0 && g.margin < 1) || !(g.min_scale > 0 && g.min_scale <= 1) ||
+        !(g.tolerance >= 0 && g.tolerance < 1))
         SPECDEN_ERROR("gamut compression: sigma ", g.sigma_px, " must be positive, margin ", g.margin,
-                      " in [0, 1) and min scale ", g.min_scale, " in (0, 1]");
+                      " and tolerance ", g.tolerance, " in [0, 1) and min scale ", g.min_scale, " in (0, 1]");
     const int w = color.width, h = color.height;
     std::vector<float> scales(size_t(w) * h, 1.f);
     if (w == 0 || h == 0) return scales;
     const int r = int(std::ceil(2 * g.sigma_px));
     std::vector<float> taps(size_t(2 * r + 1));
-    float total = 0;
+    float total = 0, squares = 0;
     for (int k = -r; k <= r; ++k) total += taps[size_t(k + r)] = std::exp(-0.5f * k * k / (g.sigma_px * g.sigma_px));
-    for (float& t : taps) t /= total;
+    for (float& t : taps) squares += (t /= total) * t;
+    // The sum of the squared 2D weights: a weighted mean's variance is this times a pixel's.
+    const float weight_squares = squares * squares;
 
-    std::vector<float> planes(size_t(3) * w * h), blurred(planes.size());
+    // The three channels and their squares: the local mean and the noise of that mean.
+    std::vector<float> planes(size_t(6) * w * h), blurred(planes.size());
 #pragma omp parallel for schedule(static)
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const float* p = color.at(x, y);
-            for (int c = 0; c < 3; ++c) planes[(size_t(c) * h + y) * w + x] = std::isfinite(p[c]) ? p[c] : 0.f;
+            for (int c = 0; c < 3; ++c) {
+                const float v = std::isfinite(p[c]) ? p[c] : 0.f;
+                planes[(size_t(c) * h + y) * w + x] = v;
+                planes[(size_t(c + 3) * h + y) * w + x] = v * v;
+            }
         }
     gaussian_pass(planes, blurred, w, h, taps, true);
     gaussian_pass(blurred, planes, w, h, taps, false);
@@ -81,12 +90,18 @@ std::vector<float> gamut_scales(const ImageView& color, const GamutCompression& 
         const float Y = rec709_luminance(m);
         if (!(Y > 0)) continue;  // black or negative: nothing a desaturation could fix
         float s = 1.f;
-        for (float v : m)
+        for (int c = 0; c < 3; ++c) {
+            // Outside only beyond the tolerance and beyond the mean's own noise: the
+            // coloured speckle of dispersion can take a mean below 0 where the light is not.
+            const float variance = std::max(planes[(3 + size_t(c)) * n + size_t(i)] - m[c] * m[c], 0.f);
+            const float noise = g.noise_sigmas * std::sqrt(variance * weight_squares);
+            const float v = m[c] + g.tolerance * Y + noise;  // the depth below the tolerated edge
             if (v < 0) {
                 // Continuous in v: the margin grows from 0 at v = 0, where s is exactly 1.
                 const float margin = std::min(g.margin, -v / Y);
                 s = std::min(s, (1.f - margin) * Y / (Y - v));
             }
+        }
         scales[size_t(i)] = std::max(s, g.min_scale);
     }
     return scales;

@@ -28,6 +28,12 @@ struct GamutCompression {
     /// min(margin, its depth below 0) * its luminance, so a mean just outside moves just
     /// inside, and one inside (a saturated red wall) is not touched at all.
     float margin = 0.1f;
+    /// A local mean less than this * its luminance below 0 counts as inside: a saturated
+    /// colour at the gamut's edge (a yellow's blue) dips that far in the noise of 16 spp.
+    float tolerance = 0.02f;
+    /// ... and less than this many standard deviations of the local mean's noise (from
+    /// the window's own spread): dispersion's coloured speckle is no narrow-band light.
+    float noise_sigmas = 1.f;
     float min_scale = 0.1f;   ///< s is never below this (a 450-nm line needs about 0.16)
 };
 
