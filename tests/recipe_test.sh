@@ -73,7 +73,14 @@ if "$py" "$repo/scripts/train/reproduce.py" "$tmp/recipes/missing.json" --train 
   fail "a missing data folder did not fail"
 fi
 grep -q "nowhere" "$tmp/c.err" || fail "the error does not name the missing folder: $(cat "$tmp/c.err")"
+# A stage alone: it needs the stage it starts from made first; the weights record the stage.
+if "$py" "$repo/scripts/train/reproduce.py" "$tmp/recipes/tiny.json" --train "$train" --work "$tmp/d" --stage t2 \
+     > "$tmp/d.log" 2>&1; then fail "a stage whose start is not made ran alone"; fi
+grep -q "t1, which is not made yet" "$tmp/d.log" || fail "the error does not name the missing start: $(cat "$tmp/d.log")"
+header "$tmp/a/tiny/t2.safetensors" | grep -q '"stage_sha256":"[0-9a-f]\{64\}"' || fail "the weights lack the stage's checksum"
+header "$tmp/a/tiny/t2.safetensors" | grep -q '"init":"t1"' || fail "the weights do not name their start"
 # The shipped models and their recipes; the docs' table.
+"$py" "$repo/scripts/train/reproduce.py" --check > "$tmp/check.log" || fail "reproduce.py --check: $(cat "$tmp/check.log")"
 "$py" "$repo/scripts/train/models_table.py" --check
 "$py" "$repo/scripts/train/models_table.py" --current "$repo/docs/training.md"
 echo "recipe_test: ok"
