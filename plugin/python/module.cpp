@@ -87,9 +87,11 @@ specden::Options options_from(const std::string& mode, const std::string& precis
                               int max_memory_mb, const std::optional<std::string>& model,
                               const std::optional<std::string>& mc_model, const std::optional<bool>& symmetric,
                               const std::optional<bool>& anchor, const std::string& spectral = "shared",
-                              bool band_match = true)
+                              bool band_match = true, bool gamut = true, bool emitters = true)
 {
     specden::Options o;
+    o.gamut = gamut;
+    o.emitters = emitters;
     o.spectral = spectral;
     o.spectral_match = band_match;
     o.mode = mode;
@@ -290,14 +292,16 @@ PYBIND11_MODULE(specden, m)
         .def(py::init([](const std::string& mode, const std::string& precision, float exposure,
                          int max_memory_mb, const std::optional<std::string>& model,
                          const std::optional<std::string>& mc_model, const std::optional<bool>& symmetric,
-                         const std::optional<bool>& anchor, const std::string& spectral, bool band_match) {
+                         const std::optional<bool>& anchor, const std::string& spectral, bool band_match,
+                         bool gamut, bool emitters) {
                  return std::make_unique<PyDenoiser>(options_from(mode, precision, exposure, max_memory_mb, model,
-                                                                  mc_model, symmetric, anchor, spectral, band_match));
+                                                                  mc_model, symmetric, anchor, spectral, band_match,
+                                                                  gamut, emitters));
              }),
              py::kw_only(), py::arg("mode") = "single", py::arg("precision") = "auto", py::arg("exposure") = 0.f,
              py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(), py::arg("mc_model") = py::none(),
              py::arg("symmetric") = py::none(), py::arg("anchor") = py::none(), py::arg("spectral") = "shared",
-             py::arg("band_match") = true)
+             py::arg("band_match") = true, py::arg("gamut") = true, py::arg("emitters") = true)
         .def("run", &PyDenoiser::run, py::arg("color"), py::arg("albedo") = py::none(),
              py::arg("normal") = py::none(), py::arg("depth") = py::none(), py::kw_only(),
              py::arg("variance") = py::none(), py::arg("spp") = 0, py::arg("progress") = py::none(),
@@ -382,9 +386,9 @@ PYBIND11_MODULE(specden, m)
            const std::optional<bool>& symmetric, const std::optional<bool>& anchor, const py::object& progress,
            const std::optional<py::array>& previous, const std::optional<py::array>& motion,
            const std::optional<py::array>& bands, const std::optional<std::vector<double>>& wavelengths,
-           const std::string& spectral, bool band_match) {
+           const std::string& spectral, bool band_match, bool gamut, bool emitters) {
             PyDenoiser d(options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric, anchor,
-                                      spectral, band_match));
+                                      spectral, band_match, gamut, emitters));
             return d.run(color, albedo, normal, depth, variance, spp, progress, previous, motion, bands, wavelengths);
         },
         py::arg("color"), py::arg("albedo") = py::none(), py::arg("normal") = py::none(),
@@ -394,11 +398,12 @@ PYBIND11_MODULE(specden, m)
         py::arg("mc_model") = py::none(), py::arg("symmetric") = py::none(), py::arg("anchor") = py::none(),
         py::arg("progress") = py::none(), py::arg("previous") = py::none(), py::arg("motion") = py::none(),
         py::arg("bands") = py::none(), py::arg("wavelengths") = py::none(), py::arg("spectral") = "shared",
-        py::arg("band_match") = true,
+        py::arg("band_match") = true, py::arg("gamut") = true, py::arg("emitters") = true,
         "Denoises colour (H x W x 3 or x 4; float16, float32 or float64; any strides) with optional albedo,\n"
         "normal (H x W x 3) and depth (H x W or H x W x 1); variance (H x W x 3, per sample, with spp) picks\n"
         "the model with the variance feature where one is installed. Returns a float32 array of colour's shape.\n"
-        "symmetric and anchor (None: the mode's default) are the command's :symmetric= and :anchor=.\n"
+        "symmetric and anchor (None: the mode's default) are the command's :symmetric= and :anchor=;\n"
+        "gamut and emitters its :gamut= and :emitters= (narrow-band light, lamps seen directly).\n"
         "progress(network, done, total) is called after each tile; returning False cancels (specden.Cancelled).\n"
         "previous and motion: a frame of a sequence (see Denoiser.run).\n"
         "bands (H x W x N) and wavelengths (N, nm): a spectral image's emissive bands, denoised too; then\n"

@@ -327,3 +327,25 @@ def test_version_and_build_info_are_the_commands():
     # The same text as the command's, which reads the same folders.
     out = subprocess.run([CLI, "--version"], check=True, capture_output=True, text=True).stdout
     assert out == b["text"]
+
+
+def test_gamut_keeps_line_light_and_matches_the_command():
+    # A crop of the held-out caustic scene 7019 (a 635-nm line: G negative almost everywhere).
+    path = os.path.join(DATA, "caustic7019_crop64_spp0016.exr")
+    px = {
+        "color": channels(path, ["R", "G", "B"]),
+        "albedo": channels(path, ["Albedo.R", "Albedo.G", "Albedo.B"]),
+        "normal": channels(path, ["Ns.X", "Ns.Y", "Ns.Z"]),
+        "depth": channels(path, ["P.Z"])[..., 0],
+    }
+    luma = lambda x: (x[..., :3] @ np.array([0.2126, 0.7152, 0.0722])).mean()
+    on = specden.denoise(**px, precision="fp32")
+    off = specden.denoise(**px, precision="fp32", gamut=False, emitters=False)
+    assert abs(luma(on) / luma(px["color"]) - 1) < 0.05
+    assert luma(off) / luma(px["color"]) > 1.2
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "out.exr")
+        env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+        subprocess.run([CLI, path, "--denoise:precision=fp32:gamut=0:emitters=0", "-o:datatype=float", out],
+                       check=True, capture_output=True, env=env)
+        np.testing.assert_array_equal(off, channels(out, ["R", "G", "B"]))
