@@ -325,7 +325,9 @@ def test_version_and_build_info_are_the_commands():
             assert m["sha256"] == hashlib.sha256(f.read()).hexdigest(), m["file"]
         assert m["stage"] != "unknown" and m["error"] == "", m
     # The same text as the command's, which reads the same folders.
-    out = subprocess.run([CLI, "--version"], check=True, capture_output=True, text=True).stdout
+    # The command has its own sanitizer runtime in the sanitizer build: no preload.
+    env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+    out = subprocess.run([CLI, "--version"], check=True, capture_output=True, text=True, env=env).stdout
     assert out == b["text"]
 
 
