@@ -48,6 +48,12 @@ int64_t pass_emitters_through(const ImageView& input, const ImageView& output, f
         SPECDEN_ERROR("emitter passthrough: start ", e.start, " and full ", e.full, " (start < full), radius ",
                       e.radius_px, ", range sigma ", e.range_sigma, " and exposure ", exposure, " must be positive");
     const int w = input.width, h = input.height;
+    // Most frames have no pixel that bright at all: then nothing is allocated.
+    bool bright = false;
+#pragma omp parallel for schedule(static) reduction(|| : bright)
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) bright = bright || rec709_luminance(input.at(x, y)) * exposure > e.start;
+    if (!bright) return 0;
     const std::vector<float> low = emitter_brightness(input, exposure);
     const bool any = std::any_of(low.begin(), low.end(), [&](float b) { return b > e.start; });
     if (!any) return 0;

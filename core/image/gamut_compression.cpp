@@ -11,7 +11,9 @@ namespace specden::core {
 
 namespace {
 
-/// One separable Gaussian pass over `in` (planes of w x h), along x or y, into `out`.
+/// One separable Gaussian pass over `in` (planes of w x h) into `out`, along x or y. Each
+/// tap is added to a whole row at once, so the loops run contiguous and vectorise; the
+/// image's edges are clamped (the border pixel stands for what lies beyond).
 void gaussian_pass(const std::vector<float>& in, std::vector<float>& out, int w, int h, const std::vector<float>& taps,
                    bool along_x)
 {
@@ -22,15 +24,29 @@ void gaussian_pass(const std::vector<float>& in, std::vector<float>& out, int w,
         for (int y = 0; y < h; ++y) {
             const float* plane = &in[size_t(c) * w * h];
             float* dst = &out[(size_t(c) * h + y) * w];
-            for (int x = 0; x < w; ++x) {
-                float sum = 0;
+            std::fill_n(dst, w, 0.f);
+            if (along_x) {
+                const float* src = plane + size_t(y) * w;
+                const int x0 = std::min(r, w), x1 = std::max(x0, w - r);  // [x0, x1): every tap inside
                 for (int k = -r; k <= r; ++k) {
-                    // Clamped at the edges: the border pixel stands for what lies beyond.
-                    const int sx = along_x ? std::clamp(x + k, 0, w - 1) : x;
-                    const int sy = along_x ? y : std::clamp(y + k, 0, h - 1);
-                    sum += taps[size_t(k + r)] * plane[size_t(sy) * w + sx];
+                    const float t = taps[size_t(k + r)];
+#pragma omp simd
+                    for (int x = x0; x < x1; ++x) dst[x] += t * src[x + k];
                 }
-                dst[x] = sum;
+                for (int x = 0; x < w; ++x) {
+                    if (x == x0 && x1 > x0) x = x1;  // the interior is done
+                    if (x >= w) break;
+                    float sum = 0;
+                    for (int k = -r; k <= r; ++k) sum += taps[size_t(k + r)] * src[std::clamp(x + k, 0, w - 1)];
+                    dst[x] = sum;
+                }
+            } else {
+                for (int k = -r; k <= r; ++k) {
+                    const float t = taps[size_t(k + r)];
+                    const float* src = plane + size_t(std::clamp(y + k, 0, h - 1)) * w;
+#pragma omp simd
+                    for (int x = 0; x < w; ++x) dst[x] += t * src[x];
+                }
             }
         }
 }
@@ -60,40 +76,53 @@ std::vector<float> gamut_scales(const ImageView& color, const GamutCompression& 
     const int w = color.width, h = color.height;
     std::vector<float> scales(size_t(w) * h, 1.f);
     if (w == 0 || h == 0) return scales;
-    const int r = int(std::ceil(2 * g.sigma_px));
+
+    // On a grid of cells `cell` px wide: the local mean is low-pass (sigma 4 px), and the
+    // planes of a full 720p frame would cost more in fresh pages than all the arithmetic.
+    const int cell = std::max(1, std::min(4, int(g.sigma_px / 2)));
+    const int cw = (w + cell - 1) / cell, ch = (h + cell - 1) / cell;
+    const float sigma = g.sigma_px / float(cell);
+    const int r = int(std::ceil(2 * sigma));
     std::vector<float> taps(size_t(2 * r + 1));
     float total = 0, squares = 0;
-    for (int k = -r; k <= r; ++k) total += taps[size_t(k + r)] = std::exp(-0.5f * k * k / (g.sigma_px * g.sigma_px));
+    for (int k = -r; k <= r; ++k) total += taps[size_t(k + r)] = std::exp(-0.5f * k * k / (sigma * sigma));
     for (float& t : taps) squares += (t /= total) * t;
-    // The sum of the squared 2D weights: a weighted mean's variance is this times a pixel's.
-    const float weight_squares = squares * squares;
+    // A weighted mean's variance is a pixel's times the sum of the squared weights: the
+    // separable taps' squared, spread evenly over each cell's pixels.
+    const float weight_squares = squares * squares / float(cell * cell);
 
-    // The three channels and their squares: the local mean and the noise of that mean.
-    std::vector<float> planes(size_t(6) * w * h), blurred(planes.size());
+    // The three channels' cell means and their squares' (the local mean and its noise).
+    const size_t n = size_t(cw) * ch;
+    std::vector<float> planes(6 * n), blurred(planes.size());
 #pragma omp parallel for schedule(static)
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const float* p = color.at(x, y);
-            for (int c = 0; c < 3; ++c) {
-                const float v = std::isfinite(p[c]) ? p[c] : 0.f;
-                planes[(size_t(c) * h + y) * w + x] = v;
-                planes[(size_t(c + 3) * h + y) * w + x] = v * v;
-            }
+    for (int cy = 0; cy < ch; ++cy)
+        for (int cx = 0; cx < cw; ++cx) {
+            double sum[6] = {0, 0, 0, 0, 0, 0};
+            int count = 0;
+            for (int y = cy * cell; y < std::min(h, (cy + 1) * cell); ++y)
+                for (int x = cx * cell; x < std::min(w, (cx + 1) * cell); ++x, ++count) {
+                    const float* p = color.at(x, y);
+                    for (int c = 0; c < 3; ++c) {
+                        const float v = std::isfinite(p[c]) ? p[c] : 0.f;
+                        sum[c] += v;
+                        sum[c + 3] += double(v) * v;
+                    }
+                }
+            for (int c = 0; c < 6; ++c) planes[size_t(c) * n + size_t(cy) * cw + cx] = float(sum[c] / count);
         }
-    gaussian_pass(planes, blurred, w, h, taps, true);
-    gaussian_pass(blurred, planes, w, h, taps, false);
+    gaussian_pass(planes, blurred, cw, ch, taps, true);
+    gaussian_pass(blurred, planes, cw, ch, taps, false);
 
-    const size_t n = size_t(w) * h;
-#pragma omp parallel for schedule(static)
-    for (int64_t i = 0; i < int64_t(n); ++i) {
-        const float m[3] = {planes[size_t(i)], planes[n + size_t(i)], planes[2 * n + size_t(i)]};
+    std::vector<float> coarse(n, 1.f);
+    for (size_t i = 0; i < n; ++i) {
+        const float m[3] = {planes[i], planes[n + i], planes[2 * n + i]};
         const float Y = rec709_luminance(m);
         if (!(Y > 0)) continue;  // black or negative: nothing a desaturation could fix
         float s = 1.f;
         for (int c = 0; c < 3; ++c) {
             // Outside only beyond the tolerance and beyond the mean's own noise: the
             // coloured speckle of dispersion can take a mean below 0 where the light is not.
-            const float variance = std::max(planes[(3 + size_t(c)) * n + size_t(i)] - m[c] * m[c], 0.f);
+            const float variance = std::max(planes[(3 + size_t(c)) * n + i] - m[c] * m[c], 0.f);
             const float noise = g.noise_sigmas * std::sqrt(variance * weight_squares);
             const float v = m[c] + g.tolerance * Y + noise;  // the depth below the tolerated edge
             if (v < 0) {
@@ -102,7 +131,24 @@ std::vector<float> gamut_scales(const ImageView& color, const GamutCompression& 
                 s = std::min(s, (1.f - margin) * Y / (Y - v));
             }
         }
-        scales[size_t(i)] = std::max(s, g.min_scale);
+        coarse[i] = std::max(s, g.min_scale);
+    }
+    if (std::all_of(coarse.begin(), coarse.end(), [](float s) { return s == 1.f; })) return scales;
+    // Bilinear from the cells' centres; exactly 1 wherever the four cells around are.
+#pragma omp parallel for schedule(static)
+    for (int y = 0; y < h; ++y) {
+        const float fy = std::clamp((y + 0.5f) / cell - 0.5f, 0.f, float(ch - 1));
+        const int y0 = int(fy), y1 = std::min(y0 + 1, ch - 1);
+        const float ty = fy - float(y0);
+        for (int x = 0; x < w; ++x) {
+            const float fx = std::clamp((x + 0.5f) / cell - 0.5f, 0.f, float(cw - 1));
+            const int x0 = int(fx), x1 = std::min(x0 + 1, cw - 1);
+            const float tx = fx - float(x0);
+            const float a = coarse[size_t(y0) * cw + x0], b = coarse[size_t(y0) * cw + x1],
+                        c = coarse[size_t(y1) * cw + x0], d = coarse[size_t(y1) * cw + x1];
+            if (a == 1.f && b == 1.f && c == 1.f && d == 1.f) continue;
+            scales[size_t(y) * w + x] = (a + (b - a) * tx) + ((c + (d - c) * tx) - (a + (b - a) * tx)) * ty;
+        }
     }
     return scales;
 }
