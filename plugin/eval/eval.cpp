@@ -27,12 +27,12 @@ namespace {
 
 using core::ImageView;
 
-/// A reference prepared once for every row: its display images and YUV split, and
-/// with a second reference, their mean and the noise terms that correct the scores.
 /// Exposed luminance above which a pixel of the reference (and three of its
 /// neighbours) counts as an emitter seen directly: where --denoise:emitters takes over.
 constexpr float emitter_threshold = core::EmitterPassthrough{}.full;
 
+/// A reference prepared once for every row: its display images and YUV split, and
+/// with a second reference, their mean and the noise terms that correct the scores.
 struct Reference {
     int w = 0, h = 0;
     float exposure = 1;
@@ -42,6 +42,7 @@ struct Reference {
     std::vector<float> display_b, yuv_b, mean_display, mean_yuv;
     double mean_luma = 0;           ///< of a, linear
     std::vector<char> emitter;      ///< a's emitters seen directly
+    double emitter_luma = 0;        ///< a's mean linear luminance over them; NaN where it has none
     // |a - b|^2 / 4 of each squared-error column: the variance of the mean of a and b.
     double noise_mse = 0, noise_luma = 0, noise_chroma = 0, noise_shift = 0;
 
@@ -58,6 +59,7 @@ struct Reference {
         const std::vector<float> bright = core::emitter_brightness(ImageView::packed(ref.data(), w, h, 3), exposure);
         emitter.resize(bright.size());
         for (size_t i = 0; i < bright.size(); ++i) emitter[i] = bright[i] > emitter_threshold;
+        emitter_luma = mean_luminance(ref, &emitter);
         if (!ref_b) return;
         two = true;
         display_b = core::display_from_linear(ImageView::packed(ref_b->data(), w, h, 3), exposure);
@@ -115,8 +117,7 @@ MetricRow measure(const std::string& section, const std::string& name, std::vect
     r.colour_shift = core::colour_shift(yuv, ref.yuv, w, h);
     const core::DetailScores detail = core::detail_scores(yuv, ref.yuv, w, h, 3, 0);
     r.light = ref.mean_luma > 0 ? ref.mean_luminance(rgb, nullptr) / ref.mean_luma : std::nan("");
-    if (std::any_of(ref.emitter.begin(), ref.emitter.end(), [](char e) { return e != 0; }))
-        r.emitter_light = ref.mean_luminance(rgb, &ref.emitter) / ref.mean_luminance(*ref.linear, &ref.emitter);
+    if (!std::isnan(ref.emitter_luma)) r.emitter_light = ref.mean_luminance(rgb, &ref.emitter) / ref.emitter_luma;
     r.detail_energy = detail.energy_ratio;
     r.detail_corr = detail.correlation;
     // The swaps with ground truth carry reference a's own noise, which the correction
@@ -501,7 +502,8 @@ std::string format_eval(const std::vector<EvalGroup>& groups, const std::string&
             }
     } else if (format == "json") {
         // JSON has no infinity: an infinite PSNR is the string "inf".
-        auto num = [](double v, int d) { return std::isinf(v) ? "\"inf\"" : number(v, d); };
+        // A light ratio of an image without light is NaN: null.
+        auto num = [](double v, int d) { return std::isinf(v) ? "\"inf\"" : std::isnan(v) ? "null" : number(v, d); };
         out = "[";
         for (size_t i = 0; i < groups.size(); ++i) {
             const EvalGroup& g = groups[i];
