@@ -3,7 +3,8 @@
 add_library(specden STATIC build_info.cpp denoise.cpp
   eval/eval.cpp eval/eval_report.cpp eval/spectral_eval.cpp
   steps/aov.cpp steps/prepare.cpp steps/shipped_models.cpp steps/spectral_denoise.cpp steps/spectral_layout.cpp steps/temporal.cpp
-  train/dataset.cpp)
+  train/dataset.cpp
+  train/sequence_dataset.cpp)
 add_library(specden::specden ALIAS specden)
 target_compile_features(specden PUBLIC cxx_std_17)
 target_include_directories(specden

@@ -50,6 +50,14 @@ struct Denoiser::Impl {
     core::Features required, wanted;  // what every loaded network needs; what some model reads
     std::string error;
     std::mutex running;  // one run at a time: the networks' arenas are reused
+
+    /// Whether mode `m`'s output network has a model that reads the history.
+    bool takes_history(pipeline::Mode m) const
+    {
+        for (const auto& f : pipeline->models(pipeline::colour_role(m)).filters())
+            if (f->model().features().history) return true;
+        return false;
+    }
 };
 
 Denoiser::Denoiser(const Options& opt) : m_impl(std::make_unique<Impl>())
@@ -57,6 +65,8 @@ Denoiser::Denoiser(const Options& opt) : m_impl(std::make_unique<Impl>())
     m_impl->opt = opt;
     try {
         m_impl->mode = pipeline::parse_mode(opt.mode);
+        if (opt.temporal_method != "network" && opt.temporal_method != "blend")
+            SPECDEN_ERROR("temporal '", opt.temporal_method, "': expected network or blend");
         if (opt.spectral != "shared" && opt.spectral != "per-band" && opt.spectral != "off")
             SPECDEN_ERROR("spectral '", opt.spectral, "': expected shared, per-band or off");
         m_impl->pipeline = load_pipeline(opt, networks_for(opt.mode));
@@ -116,14 +126,33 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         const int w = p.roi.width(), h = p.roi.height();
         std::vector<float> out(size_t(w) * h * 3);
         const double input_seconds = since(t);
-        pipeline::PipelineReport r = m_impl->pipeline->run(
-            mode, p.images(), core::ImageView::packed(out.data(), w, h, 3), p.luma_view(), nthreads, progress);
+        // A frame of a sequence: the previous output, warped here, is either read by the
+        // temporal network beside the noisy frame, or blended into the result; both even
+        // out the change of the residual error from frame to frame.
         t = clock::now();
-        // A frame of a sequence: the previous output, warped here, evens out the change
-        // of the residual error from frame to frame.
-        const std::string temporal =
-            m_impl->opt.temporal ? apply_temporal(out, color, p, aux, m_impl->opt.layer) : std::string();
-        const double temporal_seconds = since(t);
+        std::string temporal;
+        std::optional<History> history;
+        if (m_impl->opt.temporal) history = follow_history(color, p, aux, m_impl->opt.layer, temporal);
+        const bool network_history = history && m_impl->opt.temporal_method == "network" &&
+                                     m_impl->takes_history(mode);
+        core::InputImages in = p.images();
+        std::vector<float> history_rgb;
+        if (network_history) {
+            history_rgb = history->radiance();
+            in.history = core::ImageView::packed(history_rgb.data(), w, h, 3);
+            in.history_trust = core::ImageView::packed(history->trust.data(), w, h, 1);
+        }
+        double temporal_seconds = since(t);
+        pipeline::PipelineReport r = m_impl->pipeline->run(
+            mode, in, core::ImageView::packed(out.data(), w, h, 3), p.luma_view(), nthreads, progress);
+        t = clock::now();
+        if (network_history)
+            temporal = OIIO::Strutil::fmt::format("temporal: network: {}; {:.1f} % of the pixels followed it",
+                                                  history->description,
+                                                  100.0 * double(history->trusted) / double(history->pixels));
+        else if (history)
+            temporal = blend_history(out, *history);
+        temporal_seconds += since(t);
         t = clock::now();
         // The bands after the RGB: the denoised RGB is their guide and their target.
         DenoisedBands bands;

@@ -79,6 +79,29 @@ if "$py" "$repo/scripts/train/reproduce.py" "$tmp/recipes/tiny.json" --train "$t
 grep -q "t1, which is not made yet" "$tmp/d.log" || fail "the error does not name the missing start: $(cat "$tmp/d.log")"
 header "$tmp/a/tiny/t2.safetensors" | grep -q '"stage_sha256":"[0-9a-f]\{64\}"' || fail "the weights lack the stage's checksum"
 header "$tmp/a/tiny/t2.safetensors" | grep -q '"init":"t1"' || fail "the weights do not name their start"
+# A temporal stage: sequences beside the stills, a committed still network for first frames,
+# the start widened with the history.
+for k in 0 1 2; do
+  mkdir -p "$tmp/seq/scene_$((5120 + k))"
+  cp "$data/pbrt_moving64_f$k.exr" "$tmp/seq/scene_$((5120 + k))/spp0016.exr"
+  cp "$data/pbrt_moving64_f$((2 - k)).exr" "$tmp/seq/scene_$((5120 + k))/target.exr"
+done
+cat > "$tmp/recipes/temporal.json" <<EOF
+{"name": "temporal", "data": {"train": ["path:$tmp/data"], "val_scenes": "2"},
+ "defaults": {"net": "srd", "batch": 2, "crop": 32, "lr": 0.001, "warmup": 2,
+              "precision": "fp32", "checkpoint_every": 1, "log_every": 1, "threads": 1},
+ "stages": [{"name": "tt1", "init": "tiny/t2", "features": "color,albedo,history", "loss": "l2", "steps": 2, "seed": 13,
+             "still_model": "models/aio.safetensors@HEAD", "history_every": 1, "temporal_weight": 0.5,
+             "data": {"train": ["path:$tmp/data"], "sequences": ["path:$tmp/seq"], "val_scenes": "2"}}]}
+EOF
+"$py" "$repo/scripts/train/reproduce.py" "$tmp/recipes/temporal.json" --train "$train" --work "$tmp/a" > "$tmp/e.log" 2>&1 ||
+  fail "a temporal stage: $(cat "$tmp/e.log") $(cat "$tmp/a/temporal/tt1.log" 2>/dev/null)"
+grep -q -- "--sequences $tmp/seq" "$tmp/e.log" || fail "the stage's sequences were not passed: $(cat "$tmp/e.log")"
+grep -q "1 sequences, 3 frames" "$tmp/a/temporal/tt1.log" || fail "the sequences were not read: $(cat "$tmp/a/temporal/tt1.log")"
+grep -q "history of step 1" "$tmp/a/temporal/tt1.log" || fail "the history was not run again: $(cat "$tmp/a/temporal/tt1.log")"
+header "$tmp/a/temporal/tt1.safetensors" | grep -q '"features":"color,albedo,history"' || fail "the temporal model takes no history"
+"$py" "$repo/scripts/train/reproduce.py" "$tmp/recipes/temporal.json" --train "$train" --work "$tmp/a" > "$tmp/e2.log" 2>&1
+grep -q "temporal/tt1: done, skipped" "$tmp/e2.log" || fail "a finished temporal stage was trained again: $(cat "$tmp/e2.log")"
 # The shipped models and their recipes; the docs' table.
 "$py" "$repo/scripts/train/reproduce.py" --check > "$tmp/check.log" || fail "reproduce.py --check: $(cat "$tmp/check.log")"
 "$py" "$repo/scripts/train/models_table.py" --check

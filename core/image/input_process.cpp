@@ -42,6 +42,8 @@ void InputProcess::set_images(const InputImages& images, const InputScale& scale
     need(images.normal, f.normal, "normal", 3);
     need(images.depth, f.depth, "depth", 1);
     need(images.variance, f.variance, "variance", 3);
+    need(images.history, f.history, "history (the previous output, warped)", 3);
+    need(images.history_trust, f.history, "history trust", 1);
     m_images = images;
     m_scale = scale;
 }
@@ -67,7 +69,8 @@ void InputProcess::execute(Engine&)
         // each channel block is 16 contiguous values to convert and store.
         const int cp = d.channels;
         std::vector<float> row(size_t(d.width) * cp);
-        std::vector<float> color(size_t(d.width) * 3), noise(f.variance ? size_t(d.width) * 3 : 0);
+        std::vector<float> color(size_t(d.width) * 3), noise(f.variance ? size_t(d.width) * 3 : 0),
+            history(f.history ? size_t(d.width) * 3 : 0);
 #pragma omp for schedule(static)
         for (int ty = 0; ty < d.height; ++ty) {
             const int y = m_src_y + ty;
@@ -88,6 +91,14 @@ void InputProcess::execute(Engine&)
                             noise[size_t(tx - x0) * 3 + i] = std::max(finite_or_zero(p[i]), 0.f) * m_scale.exposure;
                     }
                     m_transfer.forward_n(noise.data(), n * 3);
+                }
+                if (f.history) {
+                    for (int tx = x0; tx < x1; ++tx) {
+                        const float* p = m_images.history.at(m_src_x + tx, y);
+                        for (int i = 0; i < 3; ++i)
+                            history[size_t(tx - x0) * 3 + i] = finite_or_zero(p[i]) * m_scale.exposure;
+                    }
+                    m_transfer.forward_n(history.data(), n * 3);
                 }
                 for (int tx = x0; tx < x1; ++tx) {
                     const int x = m_src_x + tx;
@@ -110,6 +121,11 @@ void InputProcess::execute(Engine&)
                     if (f.variance)
                         for (int i = 0; i < 3; ++i)
                             v[c++] = noise[size_t(tx - x0) * 3 + i];
+                    if (f.history) {
+                        for (int i = 0; i < 3; ++i)
+                            v[c++] = history[size_t(tx - x0) * 3 + i];
+                        v[c++] = clamp01(finite_or_zero(*m_images.history_trust.at(x, y)));
+                    }
                 }
             }
             for (int cb = 0; cb < cp; cb += d.block)

@@ -18,6 +18,11 @@ struct InputImages {
     /// Noise of the pixel mean, sqrt(per-sample variance / spp), 3 channels in the
     /// renderer's variance space; it goes through exposure and transfer as colour does.
     ImageView variance;
+    /// A frame of a sequence: the previous output warped to this frame, linear RGB as
+    /// colour (it goes through exposure and transfer as colour does), and the warp's
+    /// trust, 1 channel in [0, 1]. Both or neither.
+    ImageView history;
+    ImageView history_trust;
 };
 
 /// Per-image constants shared by every tile.
@@ -33,7 +38,8 @@ struct InputProcessDesc {
 };
 
 /// Colour: exposure, then the transfer function. Albedo: clamped to [0, 1]. Normals:
-/// [-1, 1] mapped to [0, 1]. Depth: scaled to [0, 1]. NaN and Inf become 0 (they are
+/// [-1, 1] mapped to [0, 1]. Depth: scaled to [0, 1]. History: as colour; its trust
+/// clamped to [0, 1]. NaN and Inf become 0 (they are
 /// counted beforehand, once per image). Pixels outside the image, and padded
 /// channels, are written as 0, which is what the untiled network sees there too.
 class InputProcess : public Op {

@@ -20,6 +20,7 @@ std::string Features::to_string() const
     add(normal, "normal");
     add(depth, "depth");
     add(variance, "variance");
+    add(history, "history");
     return s;
 }
 
@@ -34,7 +35,9 @@ Features Features::parse(const std::string& text)
         else if (item == "normal") f.normal = true;
         else if (item == "depth") f.depth = true;
         else if (item == "variance") f.variance = true;
-        else SPECDEN_ERROR("unknown input feature \"", item, "\" (expected color, albedo, normal, depth, variance)");
+        else if (item == "history") f.history = true;
+        else SPECDEN_ERROR("unknown input feature \"", item,
+                           "\" (expected color, albedo, normal, depth, variance, history)");
     }
     if (!f.color)
         SPECDEN_ERROR("input features \"", text, "\" lack \"color\", which every network needs");

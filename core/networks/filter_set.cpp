@@ -13,22 +13,24 @@ bool subset(const Features& a, const Features& b) { return both(a, b) == a; }
 
 Features minus(const Features& a, const Features& b)
 {
-    return {a.color && !b.color, a.albedo && !b.albedo, a.normal && !b.normal, a.depth && !b.depth,
-            a.variance && !b.variance};
+    return {a.color && !b.color,   a.albedo && !b.albedo,     a.normal && !b.normal,
+            a.depth && !b.depth,   a.variance && !b.variance, a.history && !b.history};
 }
 
 }  // namespace
 
 Features features_present(const InputImages& in)
 {
-    return {!in.color.empty(), !in.albedo.empty(), !in.normal.empty(), !in.depth.empty(), !in.variance.empty()};
+    return {!in.color.empty(), !in.albedo.empty(),   !in.normal.empty(),
+            !in.depth.empty(), !in.variance.empty(), !in.history.empty() && !in.history_trust.empty()};
 }
 
 std::string aov_list(const Features& f)
 {
     std::string s;
     for (const auto& [on, name] : {std::pair{f.albedo, "albedo"}, std::pair{f.normal, "normal"},
-                                   std::pair{f.depth, "depth"}, std::pair{f.variance, "variance"}})
+                                   std::pair{f.depth, "depth"}, std::pair{f.variance, "variance"},
+                                   std::pair{f.history, "history"}})
         if (on) s += (s.empty() ? "" : ", ") + std::string(name);
     return s;
 }
@@ -55,6 +57,8 @@ FilterSet::Choice FilterSet::choose(const Features& present) const
         const Features needed = f->model().images_needed();
         if (!subset(needed, present)) continue;
         Choice c{f.get(), f->model().source(), minus(richest, present)};
+        // The history is no pass of the render: a still frame lacks nothing by lacking it.
+        c.missing.history = false;
         if (m_filters.size() > 1) {
             c.why += " (takes colour" + std::string(needed.channels() > 3 ? ", " : "") + aov_list(needed);
             c.why += c.missing.channels() == 0

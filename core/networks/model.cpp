@@ -99,10 +99,11 @@ Model Model::with_features(const Features& features) const
     // -1 where its feature is dropped; and which new channels are new.
     std::vector<int> moved;
     int at = 0;
-    const bool old_has[] = {f.color, f.albedo, f.normal, f.depth, f.variance};
-    const bool new_has[] = {features.color, features.albedo, features.normal, features.depth, features.variance};
-    const int width[] = {3, 3, 3, 1, 3};
-    for (int k = 0; k < 5; ++k) {
+    const bool old_has[] = {f.color, f.albedo, f.normal, f.depth, f.variance, f.history};
+    const bool new_has[] = {features.color,    features.albedo,   features.normal,
+                            features.depth,    features.variance, features.history};
+    const int width[] = {3, 3, 3, 1, 3, 4};
+    for (int k = 0; k < 6; ++k) {
         for (int c = 0; c < width[k]; ++c) {
             if (old_has[k]) moved.push_back(new_has[k] ? at + c : -1);
         }
@@ -129,8 +130,8 @@ Model Model::with_features(const Features& features) const
         t = WeightTensor{{out, b, 3, 3}, std::move(v)};
     }
     std::string dropped, added;
-    const char* names[] = {"color", "albedo", "normal", "depth", "variance"};
-    for (int k = 0; k < 5; ++k) {
+    const char* names[] = {"color", "albedo", "normal", "depth", "variance", "history"};
+    for (int k = 0; k < 6; ++k) {
         if (old_has[k] && !new_has[k]) dropped += std::string(dropped.empty() ? "" : ",") + names[k];
         if (!old_has[k] && new_has[k]) added += std::string(added.empty() ? "" : ",") + names[k];
     }

@@ -148,6 +148,17 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     // Out-of-gamut colour taken inside for the network, the anchor and the gate; the
     // output goes back by the same scales at the end.
     InputImages net_in = in;
+    if (!f.history) net_in.history = net_in.history_trust = {};
+    // The history is this filter's own kind of output: it takes every step colour does
+    // (gamut, demodulation, rotation), so that the network compares like with like.
+    std::vector<float> history_buf;
+    if (!net_in.history.empty()) {
+        history_buf.resize(size_t(width) * height * 3);
+        for (int y = 0; y < height; ++y)
+            for (int x = 0; x < width; ++x)
+                std::copy_n(net_in.history.at(x, y), 3, &history_buf[(size_t(y) * width + x) * 3]);
+        net_in.history = ImageView::packed(history_buf.data(), width, height, 3);
+    }
     std::vector<float> gamut_scales_px, compressed;
     if (m_options.compress_gamut) {
         gamut_scales_px = gamut_scales(in.color, m_options.gamut);
@@ -157,6 +168,7 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
                 for (int x = 0; x < width; ++x) std::copy_n(in.color.at(x, y), 3, &compressed[(size_t(y) * width + x) * 3]);
             net_in.color = ImageView::packed(compressed.data(), width, height, 3);
             compress_gamut(net_in.color, gamut_scales_px);
+            if (!net_in.history.empty()) compress_gamut(net_in.history, gamut_scales_px);
             for (float s : gamut_scales_px)
                 if (s < 1.f) {
                     ++report.gamut_compressed_pixels;
@@ -172,6 +184,10 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     if (m_model.demodulates()) {
         demod = demodulated(colour_in, in.albedo);
         net_in.color = ImageView::packed(demod.data(), width, height, 3);
+        if (!net_in.history.empty()) {
+            history_buf = demodulated(net_in.history, in.albedo);
+            net_in.history = ImageView::packed(history_buf.data(), width, height, 3);
+        }
     }
     InputScale scale;
     scale.exposure = m_options.exposure > 0 ? m_options.exposure : auto_exposure(net_in.color);
@@ -200,7 +216,7 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     std::vector<float> staging;
     ImageView dst = out;
     if (overlaps(out, in.color) || overlaps(out, in.albedo) || overlaps(out, in.normal) ||
-        overlaps(out, in.depth) || overlaps(out, in.variance)) {
+        overlaps(out, in.depth) || overlaps(out, in.variance) || overlaps(out, in.history_trust)) {
         staging.resize(size_t(width) * height * 3);
         dst = ImageView::packed(staging.data(), width, height, 3);
     }
@@ -212,7 +228,7 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     // commutes with their rotations: one pass.
     const int passes = m_options.rotate_channels && !m_model.net().kernel_predicting() ? 3 : 1;
     const int n_tiles = int(tiles.tiles.size());
-    std::vector<float> turned_color, turned_albedo, pass_result;
+    std::vector<float> turned_color, turned_albedo, turned_history, pass_result;
     for (int r = 0; r < passes; ++r) {
         InputImages pass_in = net_in;
         ImageView pass_dst = dst;
@@ -222,6 +238,10 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
             if (!net_in.albedo.empty()) {
                 turned_albedo = rotated_channels(net_in.albedo, r);
                 pass_in.albedo = ImageView::packed(turned_albedo.data(), width, height, 3);
+            }
+            if (!net_in.history.empty()) {
+                turned_history = rotated_channels(net_in.history, r);
+                pass_in.history = ImageView::packed(turned_history.data(), width, height, 3);
             }
             pass_result.resize(size_t(width) * height * 3);
             pass_dst = ImageView::packed(pass_result.data(), width, height, 3);

@@ -510,6 +510,29 @@ double loss_and_gradient(const LossOptions& o, const T* x, const T* y, int batch
     return loss;
 }
 
+double temporal_loss_and_gradient(const float* x, const float* history, const float* trust,
+                                  const float* target_change, const std::vector<bool>& active, int height,
+                                  int width, double weight, float* grad)
+{
+    const size_t plane = size_t(height) * width;
+    const int batch = int(active.size());
+    const double count = double(batch) * 3 * double(plane);
+    double sum = 0;
+    for (int n = 0; n < batch; ++n) {
+        if (!active[size_t(n)]) continue;
+        const float* t = trust + size_t(n) * plane;
+        for (int c = 0; c < 3; ++c) {
+            const size_t o = (size_t(n) * 3 + c) * plane;
+            for (size_t p = 0; p < plane; ++p) {
+                const double d = double(x[o + p]) - history[o + p] - target_change[o + p];
+                sum += t[p] * d * d;
+                if (grad) grad[o + p] += float(weight * 2.0 * t[p] * d / count);
+            }
+        }
+    }
+    return weight * sum / count;
+}
+
 template double ms_ssim_loss<float>(const float*, const float*, int, int, int, float*, double);
 template double ms_ssim_loss<double>(const double*, const double*, int, int, int, double*, double);
 template double loss_and_gradient<float>(const LossOptions&, const float*, const float*, int, int, int, float*);

@@ -60,6 +60,15 @@ struct LossOptions {
 template <class T>
 double ms_ssim_loss(const T* x, const T* y, int planes, int height, int width, T* grad, double scale = 1.0);
 
+/// The temporal term on planar [batch][3][height][width] images in the network's space:
+/// weight * mean(trust * ((x - history) - target_change)^2), with `trust` planar
+/// [batch][height][width] and `target_change` = target - previous target. Adds its
+/// gradient times 1 to `grad` (not overwritten). Crops with `active[n]` false are skipped
+/// (and count in the mean as 0).
+double temporal_loss_and_gradient(const float* x, const float* history, const float* trust,
+                                  const float* target_change, const std::vector<bool>& active, int height,
+                                  int width, double weight, float* grad);
+
 /// The loss of `options` and, if `grad` is given, its gradient (overwritten).
 template <class T>
 double loss_and_gradient(const LossOptions& options, const T* x, const T* y, int batch, int height,

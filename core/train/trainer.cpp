@@ -41,6 +41,13 @@ Trainer::~Trainer()
         m_prefetch->batch.wait();
 }
 
+void Trainer::discard_prefetch()
+{
+    if (m_prefetch->batch.valid()) m_prefetch->batch.wait();
+    m_prefetch->batch = {};
+    m_prefetch->step = -1;
+}
+
 void Trainer::fill_batch(int64_t step, std::vector<TrainCrop>& crops) const
 {
     // This process's share of the global batch: the same (step, index) pairs one
@@ -97,7 +104,7 @@ StepResult Trainer::step()
     const int s = m_options.crop, batch = m_local_batch;
     const size_t plane = size_t(s) * s;
     const TransferFunction tf(m_initial.transfer());
-    std::vector<float> target(size_t(batch) * 3 * plane);
+    std::vector<float> target(size_t(batch) * 3 * plane), no_history, no_trust;
     for (int n = 0; n < batch; ++n) {
         const TrainCrop& c = crops[size_t(n)];
         InputImages in;
@@ -106,6 +113,14 @@ StepResult Trainer::step()
         if (!c.normal.empty()) in.normal = ImageView::packed(const_cast<float*>(c.normal.data()), s, s, 3);
         if (!c.depth.empty()) in.depth = ImageView::packed(const_cast<float*>(c.depth.data()), s, s, 1);
         if (!c.variance.empty()) in.variance = ImageView::packed(const_cast<float*>(c.variance.data()), s, s, 3);
+        // A still crop for a network that takes the history: none (0) and trusted nowhere (0).
+        if (m_initial.features().history) {
+            const bool has = !c.history.empty() && !c.history_trust.empty();
+            if (!has) no_history.assign(plane * 3, 0.f), no_trust.assign(plane, 0.f);
+            in.history = ImageView::packed(const_cast<float*>(has ? c.history.data() : no_history.data()), s, s, 3);
+            in.history_trust =
+                ImageView::packed(const_cast<float*>(has ? c.history_trust.data() : no_trust.data()), s, s, 1);
+        }
         m_net->set_input(n, in, c.scale);
         // The loss lives in the network's space: the reference goes through the same
         // exposure and transfer function as the input colour.
@@ -143,6 +158,8 @@ StepResult Trainer::step()
     } else {
         std::vector<float> grad(out.size());
         r.loss = loss_and_gradient(m_options.loss, out.data(), target.data(), batch, s, s, grad.data());
+        if (m_options.temporal_weight > 0 && m_initial.features().history)
+            r.loss += temporal_term(crops, out, target, grad);
         m_net->backward(grad);
     }
     if (m_collective)
@@ -156,6 +173,38 @@ StepResult Trainer::step()
     ++m_step;
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;
+}
+
+double Trainer::temporal_term(const std::vector<TrainCrop>& crops, const std::vector<float>& out,
+                              const std::vector<float>& target, std::vector<float>& grad) const
+{
+    const int s = m_options.crop, batch = m_local_batch;
+    const size_t plane = size_t(s) * s;
+    // The history as the network saw it (network space: exposure, transfer, and whatever
+    // else the input stage did to it), read back from the input tensor.
+    const int channels = m_initial.features().channels();
+    const std::vector<float> input = m_net->input_values(channels);
+    std::vector<float> history(size_t(batch) * 3 * plane), trust(size_t(batch) * plane), change(history.size());
+    std::vector<bool> active(size_t(batch), false);
+    const TransferFunction tf(m_initial.transfer());
+    for (int n = 0; n < batch; ++n) {
+        const TrainCrop& c = crops[size_t(n)];
+        if (c.history.empty() || c.previous_target.empty()) continue;
+        active[size_t(n)] = true;
+        const float* in = input.data() + size_t(n) * channels * plane;
+        std::copy_n(in + size_t(channels - 4) * plane, 3 * plane, history.data() + size_t(n) * 3 * plane);
+        std::copy_n(in + size_t(channels - 1) * plane, plane, trust.data() + size_t(n) * plane);
+        std::vector<float> t(c.previous_target);
+        for (float& v : t) v *= c.scale.exposure;
+        tf.forward_n(t.data(), int(t.size()));
+        for (size_t p = 0; p < plane; ++p)
+            for (int ch = 0; ch < 3; ++ch) {
+                const size_t o = (size_t(n) * 3 + ch) * plane + p;
+                change[o] = target[o] - t[p * 3 + ch];
+            }
+    }
+    return temporal_loss_and_gradient(out.data(), history.data(), trust.data(), change.data(), active, s, s,
+                                      m_options.temporal_weight, grad.data());
 }
 
 Model Trainer::model(const std::map<std::string, std::string>& extra) const

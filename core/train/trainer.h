@@ -21,6 +21,13 @@ struct TrainCrop {
     std::vector<float> color, albedo, normal, depth, variance;  ///< packed RGB / XYZ / 1 channel / noise
     std::vector<float> target;                       ///< reference RGB, linear
     InputScale scale;  ///< exposure (from the reference) and depth scale (whole image)
+    /// A frame of a sequence, for a network that takes the history: the previous
+    /// output warped here (RGB, linear, as colour) and the warp's trust (1 channel).
+    /// Empty for a still crop: the network then sees history 0 and trust 0.
+    std::vector<float> history, history_trust;
+    /// The previous frame's target warped here (RGB, linear, as target), for the
+    /// temporal term; empty: no temporal term for this crop.
+    std::vector<float> previous_target;
 };
 
 /// Where crops come from. sample() must be deterministic in (step, index), so that
@@ -40,6 +47,11 @@ struct TrainerOptions {
     Precision precision = Precision::FP32;
     AdamOptions adam;
     LossOptions loss;
+    /// Weight of the temporal term (Chaitanya et al. 2017): the squared error of the
+    /// output's change from the history against the target's change from the previous
+    /// target, where the warp is trusted. Squared, so that independent targets a frame
+    /// (Noise2Noise) keep their mean as its minimiser. 0: off.
+    double temporal_weight = 0.0;
 };
 
 struct StepResult {
@@ -62,6 +74,9 @@ public:
     ~Trainer();
 
     StepResult step();
+    /// Waits for the batch prepared ahead and drops it: call before the crop source
+    /// changes (a sequence source's history refreshed), so the next step draws anew.
+    void discard_prefetch();
     int64_t next_step() const { return m_step; }
     double forward_flops_per_step() const { return m_net->forward_flops(); }
     DataType dtype() const { return m_dtype; }
@@ -78,6 +93,9 @@ public:
 
 private:
     void fill_batch(int64_t step, std::vector<TrainCrop>& crops) const;
+    /// Adds the temporal term's gradient to `grad`; returns its loss.
+    double temporal_term(const std::vector<TrainCrop>& crops, const std::vector<float>& out,
+                         const std::vector<float>& target, std::vector<float>& grad) const;
     /// Averages gradients and the loss over the processes; returns the seconds it took.
     double average_over_processes(double& loss);
 

@@ -167,7 +167,14 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     if (m.count("motionch")) s.aux.motion_channels = m.at("motionch");
     if (m.count("spectral")) opt.spectral = m.at("spectral");
     if (m.count("bandmatch")) opt.spectral_match = to_switch("--denoise", "bandmatch", m.at("bandmatch"));
-    const bool temporal = m.count("temporal") ? to_switch("--denoise", "temporal", m.at("temporal")) : true;
+    // temporal=network|blend picks how a frame uses its history, 0|1 whether it has one.
+    bool temporal = true;
+    if (m.count("temporal")) {
+        const std::string& v = m.at("temporal");
+        if (v == "network" || v == "blend") opt.temporal_method = v;
+        else temporal = to_switch("--denoise", "temporal", v);
+    }
+    if (m.count("temporalmodel")) opt.temporal_model = m.at("temporalmodel");
     // The key of the Denoiser below leaves temporal= out: it changes no network.
     std::string temporal_note;
     if (s.session->chain && s.session->chain->sequence) {
@@ -198,7 +205,7 @@ void denoise_command(State& s, const std::vector<std::string>&, const Modifiers&
     // sequence: the models are read and the networks built once per run.
     std::string key;
     for (const auto& [k, v] : m)
-        if (k != "temporal" && k != "motionch") key += k + "=" + v + ":";
+        if ((k != "temporal" || v == "network" || v == "blend") && k != "motionch") key += k + "=" + v + ":";
     key += std::to_string(s.max_memory_mb) + ":" + std::to_string(s.tile);
     Session& session = *s.session;
     std::unique_ptr<Denoiser>& denoiser = session.denoisers[key];
@@ -315,7 +322,8 @@ const std::vector<Command>& commands()
           {"emitters", "0|1", "1", "take light sources seen directly from the input, smoothed within themselves, where the networks would dim or tint them"},
           {"anchor", "0|1", "1", "take the colour network's local mean colour and luminance back to the input's where they differ by more than its noise (mode fast: 0 is about 1.7x faster and paints colour)"},
           {"varmodel", "path|none", "none (no variance model ships)", "SRd weights trained with the variance feature, used for renders that have variance"},
-          {"temporal", "0|1", "1 in a sequence", "blend frame N-1's output (read from its -o file), warped along the motion, into frame N: no shimmer from frame to frame"},
+          {"temporal", "0|1|network|blend", "network in a sequence", "use frame N-1's output (read from its -o file), warped along the motion, in frame N: no shimmer from frame to frame. network: the temporal network reads it beside the noisy frame (where one is loaded, else blend); blend: blended into the result, without training; 0: every frame a still"},
+          {"temporalmodel", "FILE", "models/aio_temporal.safetensors", "temporal network weights (features with history) for mode single"},
           {"motionch", "names", "discovered", "motion channels: 2 (x,y to the previous frame, pixels, y down) or 4 (Blender's Vector.X,Y,Z,W)"},
           {"spectral", "shared|per-band|off", "shared", "a spectral EXR's S0 bands: denoise them with weights shared by every band (from the denoised RGB), each with its own, or pass them through"},
           {"bandmatch", "0|1", "1", "hold the denoised bands to the denoised RGB through the CIE 1931 observer"}},

@@ -7,6 +7,8 @@
 #include "ocio/yuv.h"
 #include "plugin/steps/prepare.h"
 #include "plugin/train/dataset.h"
+#include "plugin/train/sequence_dataset.h"
+#include "plugin/steps/shipped_models.h"
 #include "specden/build_info.h"
 #ifdef SPECDEN_WITH_MPI
 #include "plugin/train/mpi_collective.h"
@@ -19,6 +21,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 using namespace specden;
@@ -103,6 +106,14 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("--realisations DIR")
         .help("Folder of further noisy realisations (scene_<id>/sppNNNN_seedK.exr, the same view with another seed; repeat for several): a crop takes one of a scene's at random")
         .action([&](OIIO::cspan<const char*> a) { realisations.emplace_back(a[1]); });
+    std::vector<std::string> sequences;
+    ap.arg("--sequences DIR")
+        .help("Folder of rendered sequences (scene_<id>/sppNNNN.exr with target.exr, consecutive ids a sequence; repeat for several), for a model whose features take history: crops of frames after the first, each with the previous output as the product's sequence loop makes it")
+        .action([&](OIIO::cspan<const char*> a) { sequences.emplace_back(a[1]); });
+    ap.arg("--sequence-fraction F").dest("sequence_fraction").help("With --sequences: the share of crops from sequences; the rest are stills from --data, with no history").defaultval(0.5f);
+    ap.arg("--history-every N").dest("history_every").help("With --sequences: run the sequences again with the current weights every N steps (the history follows the network; keep --checkpoint-every a multiple of it for an exact resume)").defaultval(200);
+    ap.arg("--still-model FILE").dest("still_model").help("With --sequences: the network a sequence's first frame runs (default: the shipped models/aio.safetensors)").defaultval("");
+    ap.arg("--temporal-weight W").dest("temporal_weight").help("With --sequences: weight of the temporal term, the squared error of the output's change from the history against the target's change (default 1)").defaultval(1.0f);
     ap.arg("--val-scenes LIST").dest("val_scenes").help("Scene ids held out for validation, e.g. 1012-1015").defaultval("");
     ap.arg("--grey-scenes LIST").dest("grey_scenes").help("Scene ids whose target is made achromatic (R = G = B = Y of the reference): the dataset's grey scenes; \"\" for none").defaultval("2000-2999");
     ap.arg("--net NAME").help("srd, balanced, fast, balanced-kernel (kernel-predicting), balanced-kernel-yxy (two kernel reconstructions: luminance and chromaticity), or a JSON file with a network description").defaultval("srd");
@@ -284,7 +295,56 @@ int run(int argc, const char** argv, core::train::Collective* processes)
                 (initial.features().to_string() + (initial.demodulates() ? " (colour demodulated by albedo)" : "")).c_str(),
                 loss_text.c_str());
 
-    core::train::Trainer trainer(initial, to, dataset, processes);
+    // Sequences: the temporal network's crops, with their history from its own outputs.
+    std::unique_ptr<SequenceDataset> seq_data;
+    std::unique_ptr<MixedCropSource> mixed;
+    std::optional<core::Model> still_model;
+    if (!sequences.empty()) {
+        if (!initial.features().history)
+            SPECDEN_ERROR("--sequences: the model takes ", initial.features().to_string(),
+                          ", no history (give --features ...,history)");
+        SequenceDatasetOptions so;
+        so.dirs = sequences;
+        so.val_scenes = dopt.val_scenes;
+        so.features = initial.features();
+        so.demodulate = initial.demodulates();
+        so.compress_gamut = dopt.compress_gamut;
+        so.seed = seed;
+        seq_data = std::make_unique<SequenceDataset>(so);
+        if (to.crop > seq_data->min_size())
+            SPECDEN_ERROR("crop ", to.crop, " is larger than the smallest frame (", seq_data->min_size(), " px)");
+        const float fraction = ap["sequence_fraction"].get<float>();
+        if (!(fraction >= 0 && fraction <= 1)) SPECDEN_ERROR("--sequence-fraction ", fraction, ": expected 0 to 1");
+        mixed = std::make_unique<MixedCropSource>(dataset, *seq_data, fraction, seed);
+        const std::string still = ap["still_model"].get();
+        still_model = core::Model::load(still.empty() ? find_shipped_model("aio") : still);
+        to.temporal_weight = ap["temporal_weight"].get<float>();
+        if (!(to.temporal_weight >= 0)) SPECDEN_ERROR("--temporal-weight ", to.temporal_weight, ": must be 0 or more");
+        data_names += OIIO::Strutil::fmt::format(" + {} sequences ({} frames, {:g} of the crops)",
+                                                 seq_data->sequence_count(), seq_data->frame_count(), fraction);
+        loss_text += OIIO::Strutil::fmt::format(" + {:g} temporal L2", to.temporal_weight);
+        std::printf("specden-train: %zu sequences, %zu frames from %s; first frames by %s\n",
+                    seq_data->sequence_count(), seq_data->frame_count(), OIIO::Strutil::join(sequences, ", ").c_str(),
+                    still_model->source().c_str());
+    }
+    const core::train::CropSource& source = mixed ? static_cast<const core::train::CropSource&>(*mixed) : dataset;
+    core::train::Trainer trainer(initial, to, source, processes);
+    const int history_every = std::max(1, ap["history_every"].get<int>());
+    auto refresh_history = [&]() {
+        if (!seq_data) return;
+        trainer.discard_prefetch();
+        const double seconds = seq_data->refresh(*still_model, trainer.model(), Options{});
+        std::printf("specden-train: history of step %lld: %zu frames run in %.1f s\n", (long long)trainer.next_step(),
+                    seq_data->frame_count(), seconds);
+        std::fflush(stdout);
+    };
+    // Validation scores stills: the temporal network with no history is its still network.
+    auto for_validation = [&](const core::Model& m) {
+        if (!m.features().history) return m;
+        core::Features f = m.features();
+        f.history = false;
+        return m.with_features(f);
+    };
     std::printf("specden-train: %s compute, fp32 master weights", core::name_of(trainer.dtype()));
     if (ranks > 1) {
         size_t params = 0;
@@ -307,6 +367,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     double last_loss = 0;
     const int64_t stop_at = ap["stop_at"].get<int>() > 0 ? std::min<int64_t>(ap["stop_at"].get<int>(), steps) : steps;
     while (trainer.next_step() < stop_at) {
+        if (trainer.next_step() % history_every == 0 || trainer.next_step() == first) refresh_history();
         core::train::StepResult r = trainer.step();
         if (r.skipped) {
             ++skipped;
@@ -335,7 +396,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
         if (leader && ckpt_every > 0 && done % ckpt_every == 0)
             trainer.save_checkpoint(checkpoint);
         if (leader && val_every > 0 && done % val_every == 0 && !dataset.validation_cases().empty()) {
-            Scores v = validate(trainer.model(), dataset.validation_cases(), dopt.channels);
+            Scores v = validate(for_validation(trainer.model()), dataset.validation_cases(), dopt.channels);
             std::printf("validation at step %lld: PSNR %.3f dB, SSIM %.4f over %d images\n", (long long)done, v.psnr,
                         v.ssim, v.images);
             std::fflush(stdout);
@@ -352,7 +413,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     Scores v;
     if (!dataset.validation_cases().empty())
-        v = validate(trainer.model(), dataset.validation_cases(), dopt.channels);
+        v = validate(for_validation(trainer.model()), dataset.validation_cases(), dopt.channels);
 
     char provenance[1024];
     std::snprintf(provenance, sizeof provenance,

@@ -87,9 +87,13 @@ specden::Options options_from(const std::string& mode, const std::string& precis
                               int max_memory_mb, const std::optional<std::string>& model,
                               const std::optional<std::string>& mc_model, const std::optional<bool>& symmetric,
                               const std::optional<bool>& anchor, const std::string& spectral = "shared",
-                              bool band_match = true, bool gamut = true, bool emitters = true)
+                              bool band_match = true, bool gamut = true, bool emitters = true,
+                              const std::string& temporal = "network",
+                              const std::optional<std::string>& temporal_model = std::nullopt)
 {
     specden::Options o;
+    o.temporal_method = temporal;
+    if (temporal_model) o.temporal_model = *temporal_model;
     o.gamut = gamut;
     o.emitters = emitters;
     o.spectral = spectral;
@@ -293,15 +297,17 @@ PYBIND11_MODULE(specden, m)
                          int max_memory_mb, const std::optional<std::string>& model,
                          const std::optional<std::string>& mc_model, const std::optional<bool>& symmetric,
                          const std::optional<bool>& anchor, const std::string& spectral, bool band_match,
-                         bool gamut, bool emitters) {
+                         bool gamut, bool emitters, const std::string& temporal,
+                         const std::optional<std::string>& temporal_model) {
                  return std::make_unique<PyDenoiser>(options_from(mode, precision, exposure, max_memory_mb, model,
                                                                   mc_model, symmetric, anchor, spectral, band_match,
-                                                                  gamut, emitters));
+                                                                  gamut, emitters, temporal, temporal_model));
              }),
              py::kw_only(), py::arg("mode") = "single", py::arg("precision") = "auto", py::arg("exposure") = 0.f,
              py::arg("max_memory_mb") = 1024, py::arg("model") = py::none(), py::arg("mc_model") = py::none(),
              py::arg("symmetric") = py::none(), py::arg("anchor") = py::none(), py::arg("spectral") = "shared",
-             py::arg("band_match") = true, py::arg("gamut") = true, py::arg("emitters") = true)
+             py::arg("band_match") = true, py::arg("gamut") = true, py::arg("emitters") = true,
+             py::arg("temporal") = "network", py::arg("temporal_model") = py::none())
         .def("run", &PyDenoiser::run, py::arg("color"), py::arg("albedo") = py::none(),
              py::arg("normal") = py::none(), py::arg("depth") = py::none(), py::kw_only(),
              py::arg("variance") = py::none(), py::arg("spp") = 0, py::arg("progress") = py::none(),
@@ -312,7 +318,9 @@ PYBIND11_MODULE(specden, m)
              "and (colour, bands) is returned, the bands held to the colour through the CIE 1931 observer.\n"
              "A frame of a sequence: previous (the array run() returned for the frame before) and motion\n"
              "(H x W x 2: pixels to where each point was in the previous frame, y down; or H x W x 4, Blender's\n"
-             "Vector pass) blend the previous output, warped, into this frame: no shimmer from frame to frame.")
+             "Vector pass): the previous output, warped, is read by the temporal network (temporal='network',\n"
+             "where one is installed or given as temporal_model) or blended into this frame (temporal='blend'):\n"
+             "no shimmer from frame to frame.")
         .def_property_readonly("inputs", &PyDenoiser::inputs,
                                "Auxiliary inputs some loaded model reads: 'albedo', 'normal', 'depth'. A frame "
                                "without some runs the model trained for what it has.")
@@ -386,9 +394,10 @@ PYBIND11_MODULE(specden, m)
            const std::optional<bool>& symmetric, const std::optional<bool>& anchor, const py::object& progress,
            const std::optional<py::array>& previous, const std::optional<py::array>& motion,
            const std::optional<py::array>& bands, const std::optional<std::vector<double>>& wavelengths,
-           const std::string& spectral, bool band_match, bool gamut, bool emitters) {
+           const std::string& spectral, bool band_match, bool gamut, bool emitters, const std::string& temporal,
+           const std::optional<std::string>& temporal_model) {
             PyDenoiser d(options_from(mode, precision, exposure, max_memory_mb, model, mc_model, symmetric, anchor,
-                                      spectral, band_match, gamut, emitters));
+                                      spectral, band_match, gamut, emitters, temporal, temporal_model));
             return d.run(color, albedo, normal, depth, variance, spp, progress, previous, motion, bands, wavelengths);
         },
         py::arg("color"), py::arg("albedo") = py::none(), py::arg("normal") = py::none(),
@@ -399,13 +408,15 @@ PYBIND11_MODULE(specden, m)
         py::arg("progress") = py::none(), py::arg("previous") = py::none(), py::arg("motion") = py::none(),
         py::arg("bands") = py::none(), py::arg("wavelengths") = py::none(), py::arg("spectral") = "shared",
         py::arg("band_match") = true, py::arg("gamut") = true, py::arg("emitters") = true,
+        py::arg("temporal") = "network", py::arg("temporal_model") = py::none(),
         "Denoises colour (H x W x 3 or x 4; float16, float32 or float64; any strides) with optional albedo,\n"
         "normal (H x W x 3) and depth (H x W or H x W x 1); variance (H x W x 3, per sample, with spp) picks\n"
         "the model with the variance feature where one is installed. Returns a float32 array of colour's shape.\n"
         "symmetric and anchor (None: the mode's default) are the command's :symmetric= and :anchor=;\n"
         "gamut and emitters its :gamut= and :emitters= (narrow-band light, lamps seen directly).\n"
         "progress(network, done, total) is called after each tile; returning False cancels (specden.Cancelled).\n"
-        "previous and motion: a frame of a sequence (see Denoiser.run).\n"
+        "previous and motion: a frame of a sequence (see Denoiser.run); temporal: 'network' or 'blend',\n"
+        "temporal_model: the temporal network's weights (the command's :temporal= and :temporalmodel=).\n"
         "bands (H x W x N) and wavelengths (N, nm): a spectral image's emissive bands, denoised too; then\n"
         "(colour, bands) is returned. spectral: 'shared' (default), 'per-band' or 'off'; band_match: hold the\n"
         "bands to the denoised colour through the CIE 1931 observer.");

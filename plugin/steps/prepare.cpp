@@ -331,7 +331,7 @@ const std::string& named_model(const Options& opt, pipeline::Role role)
 
 }  // namespace
 
-std::unique_ptr<pipeline::Pipeline> load_pipeline(const Options& opt, NetworksWanted wanted)
+pipeline::PipelineOptions pipeline_options(const Options& opt)
 {
     if (opt.max_memory_mb <= 0)
         SPECDEN_ERROR("maxmem ", opt.max_memory_mb, " MiB: expected a positive size");
@@ -355,6 +355,12 @@ std::unique_ptr<pipeline::Pipeline> load_pipeline(const Options& opt, NetworksWa
     po.anchor_colour = opt.anchor != 0;
     po.filter.compress_gamut = opt.gamut;
     po.filter.pass_emitters = opt.emitters;
+    return po;
+}
+
+std::unique_ptr<pipeline::Pipeline> load_pipeline(const Options& opt, NetworksWanted wanted)
+{
+    const pipeline::PipelineOptions po = pipeline_options(opt);
     pipeline::PipelineModels models;
     for (const pipeline::RoleInfo& role : pipeline::roles()) {
         if (!wanted[role.role]) continue;
@@ -365,6 +371,19 @@ std::unique_ptr<pipeline::Pipeline> load_pipeline(const Options& opt, NetworksWa
         if (named.empty())
             for (const char* name : role.shipped_feature_sets)
                 if (name && std::ifstream(find_shipped_model(name))) set.push_back(load_model({}, name));
+    }
+    if (wanted[pipeline::Role::AllInOne]) {
+        // The temporal network: named, or shipped beside the shipped all-in-one network.
+        std::vector<core::Model>& set = models[pipeline::Role::AllInOne];
+        std::string temporal = opt.temporal_model;
+        if (temporal.empty() && opt.single_model.empty() && std::ifstream(find_shipped_model("aio_temporal")))
+            temporal = find_shipped_model("aio_temporal");
+        if (!temporal.empty()) {
+            set.push_back(core::Model::load(temporal));
+            if (!set.back().features().history)
+                SPECDEN_ERROR(temporal, ": the temporal model does not take the history (features ",
+                              set.back().features().to_string(), ")");
+        }
     }
     if (wanted[pipeline::Role::Colour]) {
         // SRd's variance model: named, or the shipped one where the plain one is too.

@@ -81,6 +81,10 @@ void refill_with_rgb(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Pre
 using NetworksWanted = pipeline::PerRole<bool>;
 NetworksWanted networks_for(const std::string& mode);
 
+/// The pipeline's settings for `opt` (precision, memory, symmetry, anchor, gamut,
+/// emitters), without its models; throws specden::Error naming a bad value.
+pipeline::PipelineOptions pipeline_options(const Options& opt);
+
 /// The pipeline for `opt`, with the networks `wanted`.
 std::unique_ptr<pipeline::Pipeline> load_pipeline(const Options& opt, NetworksWanted wanted);
 

@@ -109,10 +109,19 @@ std::string percent(long long part, long long whole)
 
 }  // namespace
 
-std::string apply_temporal(std::vector<float>& rgb, const OIIO::ImageBuf& color, const Prepared& p, const Aux& aux,
-                           const std::string& layer)
+std::vector<float> History::radiance() const
 {
-    if (!aux.previous.initialized()) return {};
+    std::vector<float> r = warped;
+    if (!albedo.empty())
+        for (size_t i = 0; i < r.size(); ++i) r[i] *= albedo[i / 3];
+    return r;
+}
+
+std::optional<History> follow_history(const OIIO::ImageBuf& color, const Prepared& p, const Aux& aux,
+                                      const std::string& layer, std::string& why)
+{
+    why.clear();
+    if (!aux.previous.initialized()) return std::nullopt;
     const OIIO::ImageBuf& previous = aux.previous;
     const std::string previous_name = image_name(previous, "the previous frame's output");
     // A previous output that is there but cannot be read is an error, not a still: the
@@ -121,13 +130,17 @@ std::string apply_temporal(std::vector<float>& rgb, const OIIO::ImageBuf& color,
         SPECDEN_ERROR(previous_name, ": the previous frame's output cannot be read: ", previous.geterror());
     const OIIO::ROI all = color.roi();
     if (p.roi.xbegin != all.xbegin || p.roi.ybegin != all.ybegin || p.roi.xend != all.xend ||
-        p.roi.yend != all.yend)
-        return "temporal: off: a region of the frame was denoised, and the history needs the whole frame";
+        p.roi.yend != all.yend) {
+        why = "temporal: off: a region of the frame was denoised, and the history needs the whole frame";
+        return std::nullopt;
+    }
     const int w = p.roi.width(), h = p.roi.height();
     const OIIO::ROI prev_roi = previous.roi();
-    if (prev_roi.width() != w || prev_roi.height() != h)
-        return OIIO::Strutil::fmt::format("temporal: off: the previous output {} is {}x{}, this frame {}x{} (a cut?)",
-                                          previous_name, prev_roi.width(), prev_roi.height(), w, h);
+    if (prev_roi.width() != w || prev_roi.height() != h) {
+        why = OIIO::Strutil::fmt::format("temporal: off: the previous output {} is {}x{}, this frame {}x{} (a cut?)",
+                                         previous_name, prev_roi.width(), prev_roi.height(), w, h);
+        return std::nullopt;
+    }
     OIIO::ROI roi = p.roi;
     roi.xbegin = prev_roi.xbegin, roi.xend = prev_roi.xend, roi.ybegin = prev_roi.ybegin, roi.yend = prev_roi.yend;
 
@@ -182,9 +195,11 @@ std::string apply_temporal(std::vector<float>& rgb, const OIIO::ImageBuf& color,
         }
     } else {
         const auto now = camera_of(color.spec()), before = camera_of(previous.spec());
-        if (!now || !before || depth.empty())
-            return "temporal: off: no motion (give a Vector pass or --motion, or render with pbrt-v4, whose "
-                   "camera matrices and P.Z give it)";
+        if (!now || !before || depth.empty()) {
+            why = "temporal: off: no motion (give a Vector pass or --motion, or render with pbrt-v4, whose "
+                  "camera matrices and P.Z give it)";
+            return std::nullopt;
+        }
         const core::ImageView depth_view = core::ImageView::packed(const_cast<float*>(depth.data()), w, h, 1);
         expected_depth.resize(size_t(w) * h);
         core::motion_from_cameras(depth_view, *now, *before, motion_view,
@@ -205,9 +220,9 @@ std::string apply_temporal(std::vector<float>& rgb, const OIIO::ImageBuf& color,
                                                           nullptr, in_layer);
     const std::vector<int> prev_albedo_idx =
         find_aov_channels(previous.spec(), AovKind::Albedo, aux.albedo_channels, nullptr, in_layer);
-    std::vector<float> albedo;  // one factor a pixel: every channel alike, so grey stays grey
+    History out;
     if (!albedo_idx.empty() && !prev_albedo_idx.empty()) {
-        albedo = albedo_factors(packed_channels(albedo_image, albedo_idx, p.roi));
+        out.albedo = albedo_factors(packed_channels(albedo_image, albedo_idx, p.roi));
         const std::vector<float> prev_albedo = albedo_factors(packed_channels(previous, prev_albedo_idx, roi));
         divide(history, prev_albedo);
     }
@@ -215,36 +230,61 @@ std::string apply_temporal(std::vector<float>& rgb, const OIIO::ImageBuf& color,
     // The warp, with the depth test where the previous output kept its depth.
     std::vector<float> previous_depth = raw_depth(previous, aux.depth_channels, in_layer, roi);
     const bool depth_test = !previous_depth.empty() && !expected_depth.empty();
-    std::vector<float> warped(size_t(w) * h * 3), trust(size_t(w) * h);
+    out.warped.resize(size_t(w) * h * 3);
+    out.trust.resize(size_t(w) * h);
     core::WarpOptions warp_options;
     warp_options.depth_tolerance = depth_tolerance;
     // Resampled every frame, a bilinear history loses texture frame after frame.
     warp_options.filter = core::WarpFilter::CatmullRom;
     core::warp_previous(core::ImageView::packed(const_cast<float*>(history.data()), w, h, 3), motion_view,
-                        core::ImageView::packed(warped.data(), w, h, 3), core::ImageView::packed(trust.data(), w, h, 1),
+                        core::ImageView::packed(out.warped.data(), w, h, 3),
+                        core::ImageView::packed(out.trust.data(), w, h, 1),
                         depth_test ? core::ImageView::packed(previous_depth.data(), w, h, 1) : core::ImageView{},
                         depth_test ? core::ImageView::packed(expected_depth.data(), w, h, 1) : core::ImageView{},
                         warp_options);
-    long long trusted = 0;
-    for (float t : trust) trusted += t > 0.5f;
-    const long long pixels = (long long)w * h;
-    if (double(trusted) < kCutFraction * double(pixels))
-        return "temporal: history of " + previous_name + " dropped: only " + percent(trusted, pixels) +
-               " of the pixels could be followed to it (a cut?); ran as a still";
+    for (float t : out.trust) out.trusted += t > 0.5f;
+    out.pixels = (long long)w * h;
+    out.width = w;
+    out.height = h;
+    if (double(out.trusted) < kCutFraction * double(out.pixels)) {
+        why = "temporal: history of " + previous_name + " dropped: only " + percent(out.trusted, out.pixels) +
+              " of the pixels could be followed to it (a cut?); ran as a still";
+        return std::nullopt;
+    }
+    out.description = "history from " + previous_name +
+                      (out.albedo.empty() ? "" : " (illumination: divided by albedo)") + ", motion from " + source +
+                      (depth_test ? "" : " (no depth in the previous output: no disocclusion test)");
+    return out;
+}
+
+std::string blend_history(std::vector<float>& rgb, const History& history)
+{
+    const int w = history.width, h = history.height;
+    if (rgb.size() != size_t(w) * h * 3)
+        SPECDEN_ERROR("temporal blend: the result has ", rgb.size() / 3, " pixels, the history ", size_t(w) * h);
     std::vector<float> current = rgb;
-    if (!albedo.empty()) divide(current, albedo);
+    if (!history.albedo.empty()) divide(current, history.albedo);
     std::vector<float> result(rgb.size());
     const core::TemporalStats stats = core::accumulate_temporal(
-        core::ImageView::packed(current.data(), w, h, 3), core::ImageView::packed(warped.data(), w, h, 3),
-        core::ImageView::packed(trust.data(), w, h, 1), core::ImageView::packed(result.data(), w, h, 3));
-    if (!albedo.empty())
-        for (size_t i = 0; i < result.size(); ++i) result[i] *= albedo[i / 3];
+        core::ImageView::packed(current.data(), w, h, 3),
+        core::ImageView::packed(const_cast<float*>(history.warped.data()), w, h, 3),
+        core::ImageView::packed(const_cast<float*>(history.trust.data()), w, h, 1),
+        core::ImageView::packed(result.data(), w, h, 3));
+    if (!history.albedo.empty())
+        for (size_t i = 0; i < result.size(); ++i) result[i] *= history.albedo[i / 3];
     rgb = std::move(result);
-    return "temporal: history from " + previous_name + (albedo.empty() ? "" : " (illumination: divided by albedo)") +
-           ", motion from " + source +
-           (depth_test ? "" : " (no depth in the previous output: no disocclusion test)") + "; " +
-           percent(stats.followed, stats.pixels) + " of the pixels followed it, " +
-           percent(stats.clamped, stats.pixels) + " clamped to this frame's neighbourhood";
+    return "temporal: " + history.description + "; " + percent(stats.followed, stats.pixels) +
+           " of the pixels followed it, " + percent(stats.clamped, stats.pixels) +
+           " clamped to this frame's neighbourhood";
+}
+
+std::string apply_temporal(std::vector<float>& rgb, const OIIO::ImageBuf& color, const Prepared& p, const Aux& aux,
+                           const std::string& layer)
+{
+    std::string why;
+    const std::optional<History> history = follow_history(color, p, aux, layer, why);
+    if (!history) return why;
+    return blend_history(rgb, *history);
 }
 
 }  // namespace specden

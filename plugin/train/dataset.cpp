@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "plugin/train/dataset.h"
 
+#include "plugin/train/crop_transform.h"
+
 #include "core/image/gamut_compression.h"
 
 #include "core/image/demodulation.h"
@@ -186,45 +188,17 @@ void Dataset::sample(int64_t step, int index, int size, core::train::TrainCrop& 
     const SceneImage& img = m_images[group.size() > 1 ? group[pick(group.size())] : group.front()];
     if (size > img.width || size > img.height)
         SPECDEN_ERROR(img.path, ": ", img.width, "x", img.height, " is smaller than the crop size ", size);
-    const int x0 = int(pick(uint64_t(img.width - size + 1))), y0 = int(pick(uint64_t(img.height - size + 1)));
-    const bool flip_x = rng() & 1, flip_y = rng() & 1, transpose = rng() & 1;
-    int perm[3] = {0, 1, 2};
-    std::shuffle(perm, perm + 3, rng);
+    CropTransform t;
+    t.size = size;
+    t.x0 = int(pick(uint64_t(img.width - size + 1)));
+    t.y0 = int(pick(uint64_t(img.height - size + 1)));
+    t.flip_x = rng() & 1, t.flip_y = rng() & 1, t.transpose = rng() & 1;
+    std::shuffle(t.perm, t.perm + 3, rng);
 
     crop.size = size;
     crop.scale = img.scale;
-    const size_t n = size_t(size) * size;
     auto take = [&](const std::vector<float>& src, int channels, std::vector<float>& dst, bool permute,
-                    bool normal) {
-        if (src.empty()) {
-            dst.clear();
-            return;
-        }
-        dst.resize(n * size_t(channels));
-        for (int y = 0; y < size; ++y)
-            for (int x = 0; x < size; ++x) {
-                int sx = transpose ? y : x, sy = transpose ? x : y;
-                if (flip_x) sx = size - 1 - sx;
-                if (flip_y) sy = size - 1 - sy;
-                const float* p = &src[(size_t(y0 + sy) * img.width + x0 + sx) * channels];
-                float* d = &dst[(size_t(y) * size + x) * channels];
-                for (int c = 0; c < channels; ++c)
-                    d[c] = p[permute ? perm[c] : c];
-                if (normal) {
-                    // Camera-space normals follow the geometry. Pixels were fetched
-                    // through flip(transpose(x, y)), so vectors map by the inverse:
-                    // flips first, then the transpose. Camera y is up while image y is
-                    // down, so an image transpose maps (x, y) to (-y, -x).
-                    if (flip_x) d[0] = -d[0];
-                    if (flip_y) d[1] = -d[1];
-                    if (transpose) {
-                        const float nx = d[0];
-                        d[0] = -d[1];
-                        d[1] = -nx;
-                    }
-                }
-            }
-    };
+                    bool normal) { t.take(src, img.width, channels, dst, permute, normal); };
     take(img.color, 3, crop.color, true, false);
     take(img.albedo, 3, crop.albedo, true, false);
     take(img.normal, 3, crop.normal, false, true);
@@ -233,6 +207,7 @@ void Dataset::sample(int64_t step, int index, int size, core::train::TrainCrop& 
     // it is kept as rendered (a noise level, not a colour).
     take(img.variance, 3, crop.variance, false, false);
     take(img.reference ? *img.reference : img.own_reference, 3, crop.target, true, false);
+    crop.history.clear(), crop.history_trust.clear(), crop.previous_target.clear();  // a still
 }
 
 }  // namespace specden

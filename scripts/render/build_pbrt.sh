@@ -52,8 +52,9 @@ if [ ${#missing[@]} -gt 0 ]; then
     command -v sudo > /dev/null || { echo "build_pbrt.sh: needs ${missing[*]}; install them as root" >&2; exit 1; }
     sudo=sudo
   fi
-  $sudo apt-get update -q
-  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q "${missing[@]}"
+  # To stderr: stdout is the binary's path alone (callers take it with $(...)).
+  $sudo apt-get update -q >&2
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q "${missing[@]}" >&2
 fi
 
 # The patch copies the wavelengths before GetBSDF in the path and volpath integrators (a

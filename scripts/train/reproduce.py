@@ -38,7 +38,7 @@ REPO = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)),
 # Recipe keys that are not specden-train options.
 STAGE_KEYS = {'name', 'init', 'ships', 'note', 'threads', 'data'}
 RECIPE_KEYS = {'name', 'description', 'role', 'data', 'defaults', 'stages', 'history'}
-DATA_KEYS = {'train', 'realisations', 'val_scenes', 'grey_scenes'}
+DATA_KEYS = {'train', 'realisations', 'sequences', 'val_scenes', 'grey_scenes'}
 
 
 def fail(msg):
@@ -128,7 +128,8 @@ def stage_data(recipe, stage):
 def data_files(data):
     """(label, path) of every image the trainer may read, in a stable order."""
     out = []
-    roots = [('train', s) for s in data['train']] + [('realisations', s) for s in data.get('realisations', [])]
+    roots = ([('train', s) for s in data['train']] + [('realisations', s) for s in data.get('realisations', [])] +
+             [('sequences', s) for s in data.get('sequences', [])])
     for kind, spec in roots:
         root = resolve_root(spec)
         if not os.path.isdir(root):
@@ -187,6 +188,8 @@ def command(train, data, stage, opts, out, ckpt, init_file, meta):
         cmd += ['--data', resolve_root(spec)]
     for spec in data.get('realisations', []):
         cmd += ['--realisations', resolve_root(spec)]
+    for spec in data.get('sequences', []):
+        cmd += ['--sequences', resolve_root(spec)]
     if 'val_scenes' in data:
         cmd += ['--val-scenes', data['val_scenes']]
     if 'grey_scenes' in data:
@@ -262,12 +265,20 @@ def run_recipe(a, name_or_file, until=None, depth=0, folder=None):
             if init_file and a.stage and not os.path.exists(init_file):
                 fail(f'{recipe["name"]}/{name} starts from {init}, which is not made yet ({init_file})')
         init_sha = sha256_file(init_file, memo) if init_file and os.path.exists(init_file) else '-'
+        # A committed still network for a sequence's first frames, as the start is read.
+        run_opts, stamp_still = opts, None
+        if '@' in str(opts.get('still_model', '')):
+            still = committed_file(opts['still_model'], work, memo)
+            run_opts = dict(opts, still_model=still)
+            stamp_still = sha256_file(still, memo)
         data_sha = checksum_of(data)
         meta = {'recipe': f'{recipe["name"]}/{name}', 'recipe_sha256': recipe_sha, 'data_sha256': data_sha,
                 'stage_sha256': options_sha(opts, data), 'init': init or '-', 'init_sha256': init_sha}
         # What the stage's result depends on. The trainer's build is recorded, not compared:
         # a rebuilt binary trains the same way, and a finished stage stays finished.
         stamp = {'options': opts, 'data': data, 'init_sha256': init_sha, 'data_sha256': data_sha}
+        if stamp_still:
+            stamp['still_model_sha256'] = stamp_still
         stamp_path = os.path.join(work, name + '.stamp')
         try:
             old = json.load(open(stamp_path))
@@ -279,7 +290,7 @@ def run_recipe(a, name_or_file, until=None, depth=0, folder=None):
         if same and os.path.exists(out):
             print(f'reproduce: {recipe["name"]}/{name}: done, skipped', flush=True)
         else:
-            cmd = command(a.train, data, stage, opts, out, ckpt, init_file, meta)
+            cmd = command(a.train, data, stage, run_opts, out, ckpt, init_file, meta)
             if same and os.path.exists(ckpt):
                 cmd += ['--resume', ckpt]
                 print(f'reproduce: {recipe["name"]}/{name}: resuming from {ckpt}', flush=True)

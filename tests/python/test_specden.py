@@ -244,7 +244,7 @@ def test_a_sequence_blends_the_previous_output_along_the_motion():
     # (with zero motion: arrays carry no camera), differs from a still and stays >= 0.
     frames = [os.path.join(DATA, "pbrt_moving64_f%d.exr" % k) for k in (0, 1)]
     colour = [channels(f, ["R", "G", "B"]) for f in frames]
-    d = specden.Denoiser()
+    d = specden.Denoiser(temporal="blend")
     first = d.run(colour[0])
     np.testing.assert_array_equal(first, d.run(colour[0]))  # a first frame is a still
     still = d.run(colour[1])
@@ -255,6 +255,13 @@ def test_a_sequence_blends_the_previous_output_along_the_motion():
     assert second.min() >= 0
     # The temporal step is a blend: the frame stays near its still.
     assert np.mean((second - still) ** 2) < 0.1 * np.mean(still ** 2)
+    # The default reads the history with the temporal network where one is installed (else
+    # blends it): either way the frame follows its previous output.
+    default = specden.Denoiser().run(colour[1], previous=first, motion=motion)
+    assert not np.array_equal(default, still)
+    assert default.min() >= 0
+    with pytest.raises(specden.Error, match="temporal 'sometimes'"):
+        specden.Denoiser(temporal="sometimes")
     with pytest.raises(ValueError, match="previous needs motion"):
         d.run(colour[1], previous=first)
     with pytest.raises(ValueError, match="motion: expected 2 or 4 channels"):

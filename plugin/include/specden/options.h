@@ -122,6 +122,15 @@ struct Options {
     /// Use Aux::previous where it is given (a frame of a sequence); false: every frame
     /// runs as a still.
     bool temporal = true;
+    /// How a frame with a history uses it: "network" (default: the temporal network,
+    /// which reads the warped previous output beside the noisy frame, where one is loaded
+    /// for the mode; else the blend) or "blend" (the training-free blend of the result
+    /// with the warped previous output).
+    std::string temporal_method = "network";
+    /// Temporal network weights (features with "history") for mode "single"; empty = the
+    /// shipped models/aio_temporal.safetensors where there is one and single_model is
+    /// empty too.
+    std::string temporal_model;
     /// A spectral image's emissive bands (the OpenEXR spectral layout, pbrt-v4's spectral
     /// film): "shared" (default: one set of weights for every band, from the denoised RGB
     /// and the AOVs), "per-band" (each band its own, from a whitened summary of the bands),
