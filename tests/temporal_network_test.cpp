@@ -9,6 +9,7 @@
 #include "core/train/loss.h"
 #include "core/train/trainer.h"
 #include "core/util/error.h"
+#include "plugin/cli/chain.h"
 #include "plugin/train/sequence_dataset.h"
 #include "specden/denoise.h"
 #include "test_util.h"
@@ -290,3 +291,54 @@ TEST_CASE("temporal network: the sequence dataset follows its frames and draws c
     CHECK_THROWS_WITH_AS(SequenceDataset{so}, doctest::Contains("no sequences"), Error);
 }
 
+
+namespace {
+
+/// `still` widened with the history, its new input weights small and non-zero: a network
+/// whose output depends on the history, without training.
+core::Model listening(const core::Model& still)
+{
+    core::Model wide = still.with_features(with_history(still.features()));
+    core::Weights w = wide.weights();
+    for (auto& [name, t] : w.tensors) {
+        const auto old = still.weights().tensors.find(name);
+        if (old == still.weights().tensors.end() || old->second.shape == t.shape) continue;
+        // A layer that reads the input, which comes last in its concatenation: the history
+        // is its last 4 input channels.
+        const int64_t out = t.shape[0], in = t.shape[1];
+        for (int64_t o = 0; o < out; ++o)
+            for (int64_t i = in - 4; i < in; ++i)
+                for (int k = 0; k < 9; ++k)
+                    t.values[size_t((o * in + i) * 9 + k)] = 0.02f * std::sin(float(o * 31 + i * 7 + k));
+    }
+    return core::Model::from_weights(std::move(w));
+}
+
+}  // namespace
+
+TEST_CASE("temporal network: the command runs it on a sequence - a restarted job equals an uninterrupted one")
+{
+    const fs::path dir = scratch("restart");
+    for (int k = 0; k < 3; ++k)
+        fs::copy_file(frame_fixture(k), dir / ("render." + std::to_string(k + 1) + ".exr"));
+    const std::string temporal = (dir / "temporal.safetensors").string();
+    listening(core::Model::load(model)).weights().save(temporal);
+    const std::string in = (dir / "render.@.exr").string();
+    auto run = [&](const std::string& frames, const std::string& out, const std::string& mods = "") {
+        return cli::run_chain({"--frames", frames, in, "--denoise:model=" + model + ":temporalmodel=" + temporal + mods,
+                               "-o", (dir / out).string()});
+    };
+    REQUIRE(run("1-3", "full.@.exr") == 0);
+    REQUIRE(run("1-3", "still.@.exr", ":temporal=0") == 0);
+    REQUIRE(run("1-3", "blend.@.exr", ":temporal=blend") == 0);
+    REQUIRE(run("1-2", "restart.@.exr") == 0);
+    REQUIRE(run("3", "restart.@.exr") == 0);
+    auto pixels = [&](const std::string& name) { return rgb_of(OIIO::ImageBuf((dir / name).string())); };
+    CHECK(pixels("full.1.exr") == pixels("still.1.exr"));  // the first frame: the still network
+    CHECK(pixels("full.2.exr") != pixels("still.2.exr"));  // then the history counts
+    CHECK(pixels("full.2.exr") != pixels("blend.2.exr"));
+    CHECK(pixels("restart.2.exr") == pixels("full.2.exr"));
+    CHECK(pixels("restart.3.exr") == pixels("full.3.exr"));
+    CHECK(run("1", "bad.@.exr", ":temporal=sometimes") == 1);
+    CHECK_FALSE(fs::exists(dir / "bad.1.exr"));
+}
