@@ -3,6 +3,8 @@
 // taking a packed image through it: the still and the sequence datasets crop alike.
 #pragma once
 
+#include <algorithm>
+#include <cstdint>
 #include <vector>
 
 namespace specden {
@@ -11,6 +13,22 @@ struct CropTransform {
     int x0 = 0, y0 = 0, size = 0;
     bool flip_x = false, flip_y = false, transpose = false;
     int perm[3] = {0, 1, 2};
+
+    /// A crop of `size` at a random place of a `width` x `height` image, randomly flipped,
+    /// transposed and permuted: the draws in this order, which a dataset's crops of a given
+    /// (seed, step, index) depend on.
+    template <class Rng>
+    static CropTransform random(Rng& rng, int width, int height, int size)
+    {
+        auto pick = [&](uint64_t n) { return uint64_t(rng() % n); };
+        CropTransform t;
+        t.size = size;
+        t.x0 = int(pick(uint64_t(width - size + 1)));
+        t.y0 = int(pick(uint64_t(height - size + 1)));
+        t.flip_x = rng() & 1, t.flip_y = rng() & 1, t.transpose = rng() & 1;
+        std::shuffle(t.perm, t.perm + 3, rng);
+        return t;
+    }
 
     /// The crop of `src` (packed, `width` pixels a row, `channels` a pixel) into `dst`;
     /// `permute`: channel c from perm[c] (colours); `normal`: camera-space vectors turned

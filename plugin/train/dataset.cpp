@@ -188,12 +188,7 @@ void Dataset::sample(int64_t step, int index, int size, core::train::TrainCrop& 
     const SceneImage& img = m_images[group.size() > 1 ? group[pick(group.size())] : group.front()];
     if (size > img.width || size > img.height)
         SPECDEN_ERROR(img.path, ": ", img.width, "x", img.height, " is smaller than the crop size ", size);
-    CropTransform t;
-    t.size = size;
-    t.x0 = int(pick(uint64_t(img.width - size + 1)));
-    t.y0 = int(pick(uint64_t(img.height - size + 1)));
-    t.flip_x = rng() & 1, t.flip_y = rng() & 1, t.transpose = rng() & 1;
-    std::shuffle(t.perm, t.perm + 3, rng);
+    const CropTransform t = CropTransform::random(rng, img.width, img.height, size);
 
     crop.size = size;
     crop.scale = img.scale;

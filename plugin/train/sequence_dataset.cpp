@@ -225,12 +225,7 @@ void SequenceDataset::sample(int64_t step, int index, int size, core::train::Tra
     const Frame& f = seq.frames[1 + pick(seq.frames.size() - 1)];
     if (size > f.width || size > f.height)
         SPECDEN_ERROR(f.path, ": ", f.width, "x", f.height, " is smaller than the crop size ", size);
-    CropTransform t;
-    t.size = size;
-    t.x0 = int(pick(uint64_t(f.width - size + 1)));
-    t.y0 = int(pick(uint64_t(f.height - size + 1)));
-    t.flip_x = rng() & 1, t.flip_y = rng() & 1, t.transpose = rng() & 1;
-    std::shuffle(t.perm, t.perm + 3, rng);
+    const CropTransform t = CropTransform::random(rng, f.width, f.height, size);
     crop.size = size;
     crop.scale = f.scale;
     auto take = [&](const std::vector<float>& src, int channels, std::vector<float>& dst, bool permute,

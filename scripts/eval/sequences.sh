@@ -51,6 +51,18 @@ if [ -n "${FIGURE:-}" ]; then
     tiles+=("$(frame $k 5125)" --ch R,G,B)
     changes+=("$(frame $k 5125)" --ch R,G,B "$(frame $k 5124)" --ch R,G,B --sub --abs --mulc 8)
   done
-  oiiotool "${tiles[@]}" "${changes[@]}" --mosaic:pad=2 5x2 --colorconvert linear sRGB -d uint8 -o "$FIGURE"
-  echo "wrote $FIGURE"
+  if [ -n "${FIGURE:-}" ]; then
+    oiiotool "${tiles[@]}" "${changes[@]}" --mosaic:pad=2 5x2 --colorconvert linear sRGB -d uint8 -o "$FIGURE"
+    echo "wrote $FIGURE"
+  fi
+  if [ -n "${ANIMATION:-}" ]; then
+    frames=()
+    for f in $(seq 5120 5127); do
+      for k in noisy still blend temporal ref; do frames+=("$(frame $k "$f")" --ch R,G,B); done
+      frames+=(--mosaic:pad=2 5x1 --colorconvert linear sRGB -d uint8)
+      [ "$f" = 5120 ] || frames+=(--siappend)
+    done
+    oiiotool "${frames[@]}" --attrib FramesPerSecond 4/1 -o "$ANIMATION"
+    echo "wrote $ANIMATION"
+  fi
 fi
