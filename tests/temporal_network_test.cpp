@@ -212,7 +212,12 @@ TEST_CASE("temporal network: a still network widened with history weighed 0 give
     Denoiser d(opt);
     REQUIRE(d.ok());
     OIIO::ImageBuf f0(frame_fixture(0)), f1(frame_fixture(1)), first, second, alone, blended;
-    REQUIRE(d.run(first, f0));
+    Report r0;
+    REQUIRE(d.run(first, f0, Aux{}, {}, 0, &r0));
+    CAPTURE(r0.summary);
+    // A first frame runs the still network, which lacks nothing a still needs.
+    CHECK(r0.summary.find("for a frame without a history") != std::string::npos);
+    CHECK(r0.missing_inputs.empty());
     Aux aux;
     aux.previous = first;
     Report r;

@@ -49,6 +49,13 @@ FilterSet::FilterSet(std::vector<Model> models, const FilterOptions& options)
     for (Model& m : models) m_filters.push_back(std::make_unique<UNetFilter>(std::move(m), options));
 }
 
+std::string FilterSet::richest_still() const
+{
+    for (const auto& f : m_filters)
+        if (!f->model().features().history) return f->model().source();
+    return m_filters.front()->model().source();
+}
+
 FilterSet::Choice FilterSet::choose(const Features& present) const
 {
     if (m_filters.empty()) SPECDEN_ERROR("no model loaded");
@@ -62,9 +69,9 @@ FilterSet::Choice FilterSet::choose(const Features& present) const
         if (m_filters.size() > 1) {
             c.why += " (takes colour" + std::string(needed.channels() > 3 ? ", " : "") + aov_list(needed);
             c.why += c.missing.channels() == 0
-                         ? ": the richest of " + std::to_string(m_filters.size()) + " models)"
-                         : "; the render has no " + aov_list(c.missing) + ", which " +
-                               m_filters.front()->model().source() + " would take)";
+                         ? ": the richest of " + std::to_string(m_filters.size()) + " models" +
+                               (needed == richest ? ")" : " for a frame without a history)")
+                         : "; the render has no " + aov_list(c.missing) + ", which " + richest_still() + " would take)";
         }
         return c;
     }

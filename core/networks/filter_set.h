@@ -51,6 +51,9 @@ public:
     void set_rotate_channels(bool on);
 
 private:
+    /// The source of the richest model that takes no history (a still frame's best).
+    std::string richest_still() const;
+
     std::vector<std::unique_ptr<UNetFilter>> m_filters;
 };
 

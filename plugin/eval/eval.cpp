@@ -222,7 +222,10 @@ std::vector<MetricRow> evaluate(pipeline::Pipeline& pipeline, const OIIO::ImageB
     // The default network's models for renders with fewer AOVs, each on the input
     // cut down to what it takes: the cost of a missing AOV, row by row.
     std::vector<std::pair<std::string, std::vector<float>>> reduced;
-    const auto& single_models = pipeline.models(pipeline::Role::AllInOne).filters();
+    // Stills: a temporal network (it takes the history) has no row here (scripts/eval/sequences.sh).
+    std::vector<const core::UNetFilter*> single_models;
+    for (const auto& m : pipeline.models(pipeline::Role::AllInOne).filters())
+        if (!m->model().features().history) single_models.push_back(m.get());
     for (size_t i = 1; i < single_models.size(); ++i) {
         const core::Features f = single_models[i]->model().images_needed();
         core::InputImages cut = p.images();
