@@ -138,7 +138,7 @@ bool Denoiser::run(OIIO::ImageBuf& dst, const OIIO::ImageBuf& color, const Aux& 
         core::InputImages in = p.images();
         std::vector<float> history_rgb;
         if (network_history) {
-            history_rgb = history->radiance();
+            history_rgb = history->radiance(p.color);
             in.history = core::ImageView::packed(history_rgb.data(), w, h, 3);
             in.history_trust = core::ImageView::packed(history->trust.data(), w, h, 1);
         }

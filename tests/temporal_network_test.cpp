@@ -5,6 +5,7 @@
 // (a still network widened with history weighed 0 gives the still's frames, the blend stays
 // a choice) and the sequence dataset on the pbrt-v4 fixture frames.
 #include "core/image/input_process.h"
+#include "core/networks/unet_filter.h"
 #include "core/networks/model.h"
 #include "core/train/loss.h"
 #include "core/train/trainer.h"
@@ -161,6 +162,42 @@ TEST_CASE("temporal network: the history is the last input - parsed, counted and
             for (int c = 0; c < 3; ++c) CHECK(tensor.get(3 + c, y, x) == tensor.get(c, y, x));
             CHECK(tensor.get(6, y, x) == std::min(trust[size_t(y) * w + x], 1.f));
         }
+}
+
+TEST_CASE("temporal network: a start blended towards the history computes the still network where the history is the frame")
+{
+    const core::Model still = core::Model::load(model);
+    const core::Model blended = still.with_features(with_history(still.features())).with_history_blend(0.5f);
+    CHECK(blended.weights().meta("provenance").find("x history for colour") != std::string::npos);
+    CHECK_THROWS_WITH_AS(still.with_history_blend(0.5f), doctest::Contains("takes no history"), Error);
+    OIIO::ImageBuf f1(frame_fixture(1));
+    const int w = f1.spec().width, h = f1.spec().height;
+    std::vector<float> px(size_t(w) * h * f1.nchannels());
+    REQUIRE(f1.get_pixels(f1.roi(), OIIO::TypeDesc::FLOAT, px.data()));
+    auto channel = [&](const char* name) { return f1.spec().channelindex(name); };
+    auto packed = [&](std::initializer_list<const char*> names) {
+        std::vector<float> out;
+        for (size_t i = 0; i < size_t(w) * h; ++i)
+            for (const char* n : names) out.push_back(px[i * f1.nchannels() + size_t(channel(n))]);
+        return out;
+    };
+    std::vector<float> colour = packed({"R", "G", "B"}), albedo = packed({"Albedo.R", "Albedo.G", "Albedo.B"}),
+                       normal = packed({"Ns.X", "Ns.Y", "Ns.Z"}), depth = packed({"P.Z"}), trust(size_t(w) * h, 1.f);
+    core::InputImages in;
+    in.color = core::ImageView::packed(colour.data(), w, h, 3);
+    in.albedo = core::ImageView::packed(albedo.data(), w, h, 3);
+    in.normal = core::ImageView::packed(normal.data(), w, h, 3);
+    in.depth = core::ImageView::packed(depth.data(), w, h, 1);
+    core::FilterOptions fo;
+    fo.precision = core::Precision::FP32;
+    std::vector<float> a(colour.size()), b(colour.size());
+    core::UNetFilter(still, fo).execute(in, core::ImageView::packed(a.data(), w, h, 3));
+    in.history = in.color;  // the history is the frame itself
+    in.history_trust = core::ImageView::packed(trust.data(), w, h, 1);
+    core::UNetFilter(blended, fo).execute(in, core::ImageView::packed(b.data(), w, h, 3));
+    double err = 0, sum = 0;
+    for (size_t i = 0; i < a.size(); ++i) err += std::abs(a[i] - b[i]), sum += std::abs(a[i]);
+    CHECK(err < 1e-3 * sum);
 }
 
 TEST_CASE("temporal network: a tiny network learns to use a good history")

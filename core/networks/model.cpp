@@ -88,6 +88,32 @@ Model Model::untrained(const UNetDesc& net, const Features& features, TransferKi
     return from_weights(std::move(w));
 }
 
+Model Model::with_history_blend(float alpha) const
+{
+    if (!m_features.history) SPECDEN_ERROR(source(), ": takes no history (features ", m_features.to_string(), ")");
+    if (!(alpha >= 0.f && alpha <= 1.f)) SPECDEN_ERROR("history blend ", alpha, ": expected 0 to 1");
+    const int in = m_features.channels(), history = in - 4;  // colour is input channels 0-2
+    Weights w = m_weights;
+    const auto layers = m_net.conv_layers(in), wider = m_net.conv_layers(in + 1);
+    for (size_t l = 0; l < layers.size(); ++l) {
+        if (wider[l].in_channels == layers[l].in_channels) continue;  // not fed by the input
+        const int a = layers[l].in_channels, prefix = a - in;  // the input comes last
+        WeightTensor& t = w.tensors.at(layers[l].name + ".weight");
+        for (int o = 0; o < layers[l].out_channels; ++o)
+            for (int c = 0; c < 3; ++c) {
+                float* col = &t.values[(size_t(o) * a + prefix + c) * 9];
+                float* his = &t.values[(size_t(o) * a + prefix + history + c) * 9];
+                for (int k = 0; k < 9; ++k) {
+                    his[k] = alpha * col[k];
+                    col[k] *= 1.f - alpha;
+                }
+            }
+    }
+    w.metadata["provenance"] = w.metadata["provenance"] +
+                               "; then its input layers given " + std::to_string(alpha) + " x history for colour";
+    return from_weights(std::move(w));
+}
+
 Model Model::with_features(const Features& features) const
 {
     const Features& f = m_features;

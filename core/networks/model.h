@@ -33,6 +33,12 @@ public:
     /// training gives the new features weight; a dropped feature's weights go with
     /// it, a start for training a network for renders that lack that AOV.
     Model with_features(const Features& features) const;
+    /// This temporal model (features with history) with the layers that read the input
+    /// seeing (1 - alpha) x colour + alpha x history in place of colour, as far as their
+    /// weights go: a start that already leans on the history. Where the warp is not
+    /// trusted the history is the frame's own colour (plugin/steps/temporal.h), so there it
+    /// computes what it did. Throws specden::Error for a model without history.
+    Model with_history_blend(float alpha) const;
 
     const UNetDesc& net() const { return m_net; }
     const Features& features() const { return m_features; }

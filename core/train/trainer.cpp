@@ -104,7 +104,7 @@ StepResult Trainer::step()
     const int s = m_options.crop, batch = m_local_batch;
     const size_t plane = size_t(s) * s;
     const TransferFunction tf(m_initial.transfer());
-    std::vector<float> target(size_t(batch) * 3 * plane), no_history, no_trust;
+    std::vector<float> target(size_t(batch) * 3 * plane), no_trust;
     for (int n = 0; n < batch; ++n) {
         const TrainCrop& c = crops[size_t(n)];
         InputImages in;
@@ -113,11 +113,12 @@ StepResult Trainer::step()
         if (!c.normal.empty()) in.normal = ImageView::packed(const_cast<float*>(c.normal.data()), s, s, 3);
         if (!c.depth.empty()) in.depth = ImageView::packed(const_cast<float*>(c.depth.data()), s, s, 1);
         if (!c.variance.empty()) in.variance = ImageView::packed(const_cast<float*>(c.variance.data()), s, s, 3);
-        // A still crop for a network that takes the history: none (0) and trusted nowhere (0).
+        // A still crop for a network that takes the history: its own colour, trusted nowhere,
+        // as inference gives it where nothing could be followed.
         if (m_initial.features().history) {
             const bool has = !c.history.empty() && !c.history_trust.empty();
-            if (!has) no_history.assign(plane * 3, 0.f), no_trust.assign(plane, 0.f);
-            in.history = ImageView::packed(const_cast<float*>(has ? c.history.data() : no_history.data()), s, s, 3);
+            if (!has) no_trust.assign(plane, 0.f);
+            in.history = ImageView::packed(const_cast<float*>(has ? c.history.data() : c.color.data()), s, s, 3);
             in.history_trust =
                 ImageView::packed(const_cast<float*>(has ? c.history_trust.data() : no_trust.data()), s, s, 1);
         }

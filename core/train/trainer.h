@@ -23,7 +23,7 @@ struct TrainCrop {
     InputScale scale;  ///< exposure (from the reference) and depth scale (whole image)
     /// A frame of a sequence, for a network that takes the history: the previous
     /// output warped here (RGB, linear, as colour) and the warp's trust (1 channel).
-    /// Empty for a still crop: the network then sees history 0 and trust 0.
+    /// Empty for a still crop: the network then sees its colour as the history, trust 0.
     std::vector<float> history, history_trust;
     /// The previous frame's target warped here (RGB, linear, as target), for the
     /// temporal term; empty: no temporal term for this crop.

@@ -113,6 +113,7 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("--sequence-fraction F").dest("sequence_fraction").help("With --sequences: the share of crops from sequences; the rest are stills from --data, with no history").defaultval(0.5f);
     ap.arg("--history-every N").dest("history_every").help("With --sequences: run the sequences again with the current weights every N steps (the history follows the network; keep --checkpoint-every a multiple of it for an exact resume)").defaultval(200);
     ap.arg("--still-model FILE").dest("still_model").help("With --sequences: the network a sequence's first frame runs (default: the shipped models/aio.safetensors)").defaultval("");
+    ap.arg("--history-blend A").dest("history_blend").help("With --init and a history newly given: start the input layers on (1 - A) x colour + A x history (A in 0-1; 0: the history's weights start at 0)").defaultval(0.0f);
     ap.arg("--temporal-weight W").dest("temporal_weight").help("With --sequences: weight of the temporal term, the squared error of the output's change from the history against the target's change (default 1)").defaultval(1.0f);
     ap.arg("--val-scenes LIST").dest("val_scenes").help("Scene ids held out for validation, e.g. 1012-1015").defaultval("");
     ap.arg("--grey-scenes LIST").dest("grey_scenes").help("Scene ids whose target is made achromatic (R = G = B = Y of the reference): the dataset's grey scenes; \"\" for none").defaultval("2000-2999");
@@ -227,7 +228,13 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     if (!ap["init"].get().empty() && !features_text.empty() && !(features == initial.features())) {
         std::printf("specden-train: %s takes %s; given %s\n", ap["init"].get().c_str(),
                     initial.features().to_string().c_str(), features.to_string().c_str());
+        const bool new_history = features.history && !initial.features().history;
         initial = initial.with_features(features);
+        if (new_history && ap["history_blend"].get<float>() > 0) {
+            initial = initial.with_history_blend(ap["history_blend"].get<float>());
+            std::printf("specden-train: the input layers start on %g x colour + %g x history\n",
+                        1.0 - ap["history_blend"].get<float>(), double(ap["history_blend"].get<float>()));
+        }
     }
     if (ap["demodulate"].get<int>() && !initial.demodulates()) {
         // The flag is part of the model: it travels in the metadata of every

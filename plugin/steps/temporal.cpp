@@ -109,11 +109,13 @@ std::string percent(long long part, long long whole)
 
 }  // namespace
 
-std::vector<float> History::radiance() const
+std::vector<float> History::radiance(const std::vector<float>& colour) const
 {
+    if (colour.size() != warped.size())
+        SPECDEN_ERROR("history: this frame's colour has ", colour.size() / 3, " pixels, the history ", warped.size() / 3);
     std::vector<float> r = warped;
-    if (!albedo.empty())
-        for (size_t i = 0; i < r.size(); ++i) r[i] *= albedo[i / 3];
+    for (size_t i = 0; i < r.size(); ++i)
+        r[i] = trust[i / 3] > 0.5f ? (albedo.empty() ? r[i] : r[i] * albedo[i / 3]) : colour[i];
     return r;
 }
 

@@ -29,8 +29,10 @@ struct History {
     std::string description;
 
     /// The history as this frame's radiance (warped × this frame's albedo factor): what
-    /// a network that takes the history reads, as it reads colour.
-    std::vector<float> radiance() const;
+    /// a network that takes the history reads, as it reads colour. Where the warp is not
+    /// trusted, `colour` (this frame's own, packed RGB over p.roi) stands in: a history
+    /// with no information there is this frame itself, not black.
+    std::vector<float> radiance(const std::vector<float>& colour) const;
 };
 
 /// Follows Aux::previous to this frame along the motion. Empty (and `why` set to the

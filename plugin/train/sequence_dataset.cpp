@@ -145,7 +145,7 @@ SequenceDataset::SequenceDataset(const SequenceDatasetOptions& options) : m_opti
                 aux.previous = image_with_rgb(before.noisy, pb, before.target_linear);
                 std::string why;
                 if (const auto h = follow_history(f.noisy, p, aux, {}, why))
-                    f.previous_target = network_space(h->radiance(), f.width, f.height, f.gamut, f.raw_albedo);
+                    f.previous_target = network_space(h->radiance(f.target_linear), f.width, f.height, f.gamut, f.raw_albedo);
             }
             m_sequences.push_back(std::move(seq));
         }
@@ -198,7 +198,7 @@ double SequenceDataset::refresh(const core::Model& still, const core::Model& tem
             core::InputImages in = p.images();
             std::vector<float> radiance;
             if (h) {
-                radiance = h->radiance();
+                radiance = h->radiance(p.color);
                 in.history = core::ImageView::packed(radiance.data(), f.width, f.height, 3);
                 in.history_trust = core::ImageView::packed(h->trust.data(), f.width, f.height, 1);
             }
