@@ -152,13 +152,6 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
     // The history is this filter's own kind of output: it takes every step colour does
     // (gamut, demodulation, rotation), so that the network compares like with like.
     std::vector<float> history_buf;
-    if (!net_in.history.empty()) {
-        history_buf.resize(size_t(width) * height * 3);
-        for (int y = 0; y < height; ++y)
-            for (int x = 0; x < width; ++x)
-                std::copy_n(net_in.history.at(x, y), 3, &history_buf[(size_t(y) * width + x) * 3]);
-        net_in.history = ImageView::packed(history_buf.data(), width, height, 3);
-    }
     std::vector<float> gamut_scales_px, compressed;
     if (m_options.compress_gamut) {
         gamut_scales_px = gamut_scales(in.color, m_options.gamut);
@@ -168,7 +161,14 @@ FilterReport UNetFilter::execute(const InputImages& in, const ImageView& out, in
                 for (int x = 0; x < width; ++x) std::copy_n(in.color.at(x, y), 3, &compressed[(size_t(y) * width + x) * 3]);
             net_in.color = ImageView::packed(compressed.data(), width, height, 3);
             compress_gamut(net_in.color, gamut_scales_px);
-            if (!net_in.history.empty()) compress_gamut(net_in.history, gamut_scales_px);
+            if (!net_in.history.empty()) {
+                history_buf.resize(compressed.size());
+                for (int y = 0; y < height; ++y)
+                    for (int x = 0; x < width; ++x)
+                        std::copy_n(net_in.history.at(x, y), 3, &history_buf[(size_t(y) * width + x) * 3]);
+                net_in.history = ImageView::packed(history_buf.data(), width, height, 3);
+                compress_gamut(net_in.history, gamut_scales_px);
+            }
             for (float s : gamut_scales_px)
                 if (s < 1.f) {
                     ++report.gamut_compressed_pixels;

@@ -25,7 +25,6 @@ namespace specden {
 namespace fs = std::filesystem;
 
 struct SequenceDataset::Frame {
-    int id = 0;
     std::string path;
     int width = 0, height = 0;
     OIIO::ImageBuf noisy;  ///< the render, in memory: the sequence loop reads it as the command does
@@ -38,7 +37,6 @@ struct SequenceDataset::Frame {
 };
 
 struct SequenceDataset::Sequence {
-    std::string name;  ///< "scene_5200-5207 at 16 spp"
     std::vector<Frame> frames;
 };
 
@@ -98,10 +96,8 @@ SequenceDataset::SequenceDataset(const SequenceDatasetOptions& options) : m_opti
         for (const auto& [file, n] : count) {
             if (n != int(run.size())) continue;
             auto seq = std::make_unique<Sequence>();
-            seq->name = OIIO::Strutil::fmt::format("scene_{}-{} {}", run.front(), run.back(), file);
             for (int id : run) {
                 Frame f;
-                f.id = id;
                 f.path = (folders[id] / file).string();
                 fs::path target = folders[id] / "target.exr";
                 if (!fs::is_regular_file(target)) target = folders[id] / "ref.exr";
@@ -137,15 +133,16 @@ SequenceDataset::SequenceDataset(const SequenceDatasetOptions& options) : m_opti
                 seq->frames.push_back(std::move(f));
             }
             // The previous target followed here along the same motion the history takes.
+            Prepared before = prepare_denoise(seq->frames[0].noisy, Aux{}, core::Features::all(), {});
             for (size_t k = 1; k < seq->frames.size(); ++k) {
-                Frame &f = seq->frames[k], &before = seq->frames[k - 1];
-                Prepared p = prepare_denoise(f.noisy, Aux{}, core::Features::all(), {});
-                Prepared pb = prepare_denoise(before.noisy, Aux{}, core::Features::all(), {});
+                Frame& f = seq->frames[k];
+                Prepared now = prepare_denoise(f.noisy, Aux{}, core::Features::all(), {});
                 Aux aux;
-                aux.previous = image_with_rgb(before.noisy, pb, before.target_linear);
+                aux.previous = image_with_rgb(seq->frames[k - 1].noisy, before, seq->frames[k - 1].target_linear);
                 std::string why;
-                if (const auto h = follow_history(f.noisy, p, aux, {}, why))
+                if (const auto h = follow_history(f.noisy, now, aux, {}, why))
                     f.previous_target = network_space(h->radiance(f.target_linear), f.width, f.height, f.gamut, f.raw_albedo);
+                before = std::move(now);
             }
             m_sequences.push_back(std::move(seq));
         }
