@@ -32,7 +32,7 @@ for first in 5100 5120; do
     echo
     "$python" "$here/sequence_metrics.py" --ref "$renders/scene_#/ref.exr" --ref-b "$renders/scene_#/ref_b.exr" \
       --frames "$first-$last" "noisy input=$in" "per frame (temporal off)=$out/still_${spp}_#.exr" \
-      "blend (:temporal=blend)=$out/blend_${spp}_#.exr" "temporal (the default)=$out/temporal_${spp}_#.exr"
+      "blend (:temporal blend)=$out/blend_${spp}_#.exr" "temporal (the default)=$out/temporal_${spp}_#.exr"
     echo
   done
 done
