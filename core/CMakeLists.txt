@@ -6,6 +6,7 @@ add_library(specden_core STATIC
   engine/arena_planner.cpp
   engine/conv.cpp
   engine/engine.cpp
+  engine/history_blend_op.cpp
   engine/kernel_reconstruction_op.cpp
   engine/network.cpp
   engine/op.cpp
@@ -15,6 +16,7 @@ add_library(specden_core STATIC
   engine/upsample.cpp
   networks/features.cpp
   networks/filter_set.cpp
+  networks/history_blend.cpp
   networks/kernel_filter.cpp
   networks/kernel_reconstruction.cpp
   networks/model.cpp

@@ -29,6 +29,7 @@ add_executable(specden_tests
   reprojection_test.cpp
   temporal_test.cpp
   temporal_network_test.cpp
+  history_blend_test.cpp
   band_filter_test.cpp
   build_info_test.cpp
   spectral_denoise_test.cpp

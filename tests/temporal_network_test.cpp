@@ -164,40 +164,66 @@ TEST_CASE("temporal network: the history is the last input - parsed, counted and
         }
 }
 
+namespace {
+
+/// A fixture frame's colour and AOVs, packed as the engine reads them.
+struct FrameInputs {
+    int w = 0, h = 0;
+    std::vector<float> colour, albedo, normal, depth;
+
+    explicit FrameInputs(int k)
+    {
+        OIIO::ImageBuf f(frame_fixture(k));
+        w = f.spec().width, h = f.spec().height;
+        std::vector<float> px(size_t(w) * h * f.nchannels());
+        REQUIRE(f.get_pixels(f.roi(), OIIO::TypeDesc::FLOAT, px.data()));
+        auto packed = [&](std::initializer_list<const char*> names) {
+            std::vector<float> out;
+            for (size_t i = 0; i < size_t(w) * h; ++i)
+                for (const char* n : names) out.push_back(px[i * f.nchannels() + size_t(f.spec().channelindex(n))]);
+            return out;
+        };
+        colour = packed({"R", "G", "B"}), albedo = packed({"Albedo.R", "Albedo.G", "Albedo.B"});
+        normal = packed({"Ns.X", "Ns.Y", "Ns.Z"}), depth = packed({"P.Z"});
+    }
+    core::InputImages images()
+    {
+        core::InputImages in;
+        in.color = core::ImageView::packed(colour.data(), w, h, 3);
+        in.albedo = core::ImageView::packed(albedo.data(), w, h, 3);
+        in.normal = core::ImageView::packed(normal.data(), w, h, 3);
+        in.depth = core::ImageView::packed(depth.data(), w, h, 1);
+        return in;
+    }
+};
+
+/// Mean |a - b| over mean |a|.
+double relative_difference(const std::vector<float>& a, const std::vector<float>& b)
+{
+    double err = 0, sum = 0;
+    for (size_t i = 0; i < a.size(); ++i) err += std::abs(a[i] - b[i]), sum += std::abs(a[i]);
+    return err / sum;
+}
+
+}  // namespace
+
 TEST_CASE("temporal network: a start blended towards the history computes the still network where the history is the frame")
 {
     const core::Model still = core::Model::load(model);
     const core::Model blended = still.with_features(with_history(still.features())).with_history_blend(0.5f);
     CHECK(blended.weights().meta("provenance").find("x history for colour") != std::string::npos);
     CHECK_THROWS_WITH_AS(still.with_history_blend(0.5f), doctest::Contains("takes no history"), Error);
-    OIIO::ImageBuf f1(frame_fixture(1));
-    const int w = f1.spec().width, h = f1.spec().height;
-    std::vector<float> px(size_t(w) * h * f1.nchannels());
-    REQUIRE(f1.get_pixels(f1.roi(), OIIO::TypeDesc::FLOAT, px.data()));
-    auto channel = [&](const char* name) { return f1.spec().channelindex(name); };
-    auto packed = [&](std::initializer_list<const char*> names) {
-        std::vector<float> out;
-        for (size_t i = 0; i < size_t(w) * h; ++i)
-            for (const char* n : names) out.push_back(px[i * f1.nchannels() + size_t(channel(n))]);
-        return out;
-    };
-    std::vector<float> colour = packed({"R", "G", "B"}), albedo = packed({"Albedo.R", "Albedo.G", "Albedo.B"}),
-                       normal = packed({"Ns.X", "Ns.Y", "Ns.Z"}), depth = packed({"P.Z"}), trust(size_t(w) * h, 1.f);
-    core::InputImages in;
-    in.color = core::ImageView::packed(colour.data(), w, h, 3);
-    in.albedo = core::ImageView::packed(albedo.data(), w, h, 3);
-    in.normal = core::ImageView::packed(normal.data(), w, h, 3);
-    in.depth = core::ImageView::packed(depth.data(), w, h, 1);
+    FrameInputs frame(1);
+    std::vector<float> trust(size_t(frame.w) * frame.h, 1.f);
+    core::InputImages in = frame.images();
     core::FilterOptions fo;
     fo.precision = core::Precision::FP32;
-    std::vector<float> a(colour.size()), b(colour.size());
-    core::UNetFilter(still, fo).execute(in, core::ImageView::packed(a.data(), w, h, 3));
+    std::vector<float> a(frame.colour.size()), b(frame.colour.size());
+    core::UNetFilter(still, fo).execute(in, core::ImageView::packed(a.data(), frame.w, frame.h, 3));
     in.history = in.color;  // the history is the frame itself
-    in.history_trust = core::ImageView::packed(trust.data(), w, h, 1);
-    core::UNetFilter(blended, fo).execute(in, core::ImageView::packed(b.data(), w, h, 3));
-    double err = 0, sum = 0;
-    for (size_t i = 0; i < a.size(); ++i) err += std::abs(a[i] - b[i]), sum += std::abs(a[i]);
-    CHECK(err < 1e-3 * sum);
+    in.history_trust = core::ImageView::packed(trust.data(), frame.w, frame.h, 1);
+    core::UNetFilter(blended, fo).execute(in, core::ImageView::packed(b.data(), frame.w, frame.h, 3));
+    CHECK(relative_difference(a, b) < 1e-3);
 }
 
 TEST_CASE("temporal network: a tiny network learns to use a good history")
@@ -383,4 +409,32 @@ TEST_CASE("temporal network: the command runs it on a sequence - a restarted job
     CHECK(pixels("restart.3.exr") == pixels("full.3.exr"));
     CHECK(run("1", "bad.@.exr", ":temporal=sometimes") == 1);
     CHECK_FALSE(fs::exists(dir / "bad.1.exr"));
+}
+
+TEST_CASE("temporal network: without its history it is the network a first frame or a still crop runs")
+{
+    const core::Model still = core::Model::load(model);
+    CHECK_THROWS_WITH_AS(still.without_history(), doctest::Contains("takes no history"), Error);
+    const core::Model temporal = listening(still).with_history_blend(0.3f);
+    const core::Model folded = temporal.without_history();
+    CHECK_FALSE(folded.features().history);
+    CHECK(folded.weights().meta("provenance").find("folded into colour") != std::string::npos);
+    FrameInputs frame(1);
+    std::vector<float> no_trust(size_t(frame.w) * frame.h, 0.f);
+    core::InputImages in = frame.images();
+    core::FilterOptions fo;
+    fo.precision = core::Precision::FP32;
+    std::vector<float> a(frame.colour.size()), b(frame.colour.size()), c(frame.colour.size());
+    core::UNetFilter(folded, fo).execute(in, core::ImageView::packed(a.data(), frame.w, frame.h, 3));
+    in.history = in.color;
+    in.history_trust = core::ImageView::packed(no_trust.data(), frame.w, frame.h, 1);
+    core::UNetFilter(temporal, fo).execute(in, core::ImageView::packed(b.data(), frame.w, frame.h, 3));
+    CHECK(relative_difference(a, b) < 1e-4);
+    // Dropping the history's weights instead (what validation did) computes something else.
+    core::Features f = temporal.features();
+    f.history = false;
+    in.history = {};
+    in.history_trust = {};
+    core::UNetFilter(temporal.with_features(f), fo).execute(in, core::ImageView::packed(c.data(), frame.w, frame.h, 3));
+    CHECK(relative_difference(a, c) > 1e-2);
 }

@@ -2,6 +2,7 @@
 #include "core/engine/network.h"
 
 #include "core/util/error.h"
+#include "core/engine/history_blend_op.h"
 #include "core/engine/kernel_reconstruction_op.h"
 #include "core/engine/pool.h"
 #include "core/engine/upsample.h"
@@ -132,6 +133,24 @@ TensorId Network::add_kernel_reconstruction(TensorId head, TensorId input,
     info.reach_left_px = h.reach_left_px + support;
     info.reach_right_px = h.reach_right_px + support;
     return add_op(std::make_unique<KernelReconstruction>(d), {head, input}, info);
+}
+
+TensorId Network::add_history_blend(TensorId head, TensorId input, int input_channels,
+                                    const history::BlendDesc& blend)
+{
+    const TensorInfo& h = m_tensors.at(head);
+    SPECDEN_CHECK(h.scale == 1);
+    HistoryBlendOpDesc d;
+    d.head = h.desc;
+    d.input = m_tensors.at(input).desc;
+    d.input_channels = input_channels;
+    d.blend = blend;
+    TensorInfo info;
+    info.segments = {3};
+    const int support = blend.support_px();
+    info.reach_left_px = h.reach_left_px + support;
+    info.reach_right_px = h.reach_right_px + support;
+    return add_op(std::make_unique<HistoryBlendOp>(d), {head, input}, info);
 }
 
 TensorId Network::add_concat(TensorId a, TensorId b)

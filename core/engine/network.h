@@ -5,6 +5,7 @@
 #include "core/engine/arena_planner.h"
 #include "core/engine/conv.h"
 #include "core/image/input_process.h"
+#include "core/networks/history_blend.h"
 #include "core/networks/kernel_reconstruction.h"
 #include "core/image/output_process.h"
 #include "core/networks/weights.h"
@@ -41,6 +42,10 @@ public:
     /// is taken from the head.
     TensorId add_kernel_reconstruction(TensorId head, TensorId input,
                                        const kernel::ReconstructionDesc& reconstruction);
+    /// The temporal head's colour (history_blend.h): `head`'s estimate blended with the
+    /// history that `input` (the network's input, `input_channels` feature channels,
+    /// the history and its trust last) carries; `blend`'s size is taken from the head.
+    TensorId add_history_blend(TensorId head, TensorId input, int input_channels, const history::BlendDesc& blend);
     void add_output(TensorId src, TransferKind transfer);
 
     const TensorDesc& desc(TensorId id) const { return m_tensors.at(id).desc; }

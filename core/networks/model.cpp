@@ -36,6 +36,9 @@ Model Model::from_weights(Weights weights)
     if (demod != "" && demod != "true" && demod != "false")
         SPECDEN_ERROR(src, ": albedo_demodulation \"", demod, "\", expected \"true\" or \"false\"");
     m.m_demodulates = demod == "true";
+    if (m.m_net.history_blend() && !m.m_features.history)
+        SPECDEN_ERROR(src, ": its head blends the history, but its features (", m.m_features.to_string(),
+                      ") take none");
 
     std::set<std::string> expected;
     for (const auto& layer : m.m_net.conv_layers(m.m_features.channels())) {
@@ -112,6 +115,81 @@ Model Model::with_history_blend(float alpha) const
     w.metadata["provenance"] = w.metadata["provenance"] +
                                "; then its input layers given " + std::to_string(alpha) + " x history for colour";
     return from_weights(std::move(w));
+}
+
+namespace {
+
+/// `w`'s dec_conv0 with `out` outputs: the first min(out, now) kept, new ones 0.
+void resize_head(Weights& w, int out)
+{
+    WeightTensor& k = w.tensors.at("dec_conv0.weight");
+    WeightTensor& b = w.tensors.at("dec_conv0.bias");
+    const int64_t in = k.shape[1];
+    k.values.resize(size_t(out * in * 9), 0.f);
+    k.shape[0] = out;
+    b.values.resize(size_t(out), 0.f);
+    b.shape[0] = out;
+}
+
+}  // namespace
+
+Model Model::with_history_head(int kernel_size, float history_weight) const
+{
+    if (!m_features.history) SPECDEN_ERROR(source(), ": takes no history (features ", m_features.to_string(), ")");
+    if (m_net.kernel_predicting() || m_net.history_blend() || m_net.out_channels != 3)
+        SPECDEN_ERROR(source(), ": a history-blending head replaces a direct one (3 outputs); network \"",
+                      m_net.name, "\" has ", m_net.out_channels);
+    if (!(history_weight > 0.f && history_weight < 1.f))
+        SPECDEN_ERROR("history weight ", history_weight, ": expected between 0 and 1");
+    UNetDesc net = m_net;
+    net.history_kernel_size = kernel_size;
+    net.out_channels = net.blend(1, 1).head_channels();
+    net.validate();
+    Weights w = m_weights;
+    resize_head(w, net.out_channels);
+    // e^4 / (e^4 + 8): 87 % of a 3x3 kernel on the history's own pixel, the rest
+    // around it, so the kernel starts near the warp's own resampling.
+    constexpr float centre_logit = 4.f;
+    const int taps = kernel_size * kernel_size;
+    std::vector<float>& bias = w.tensors.at("dec_conv0.bias").values;
+    bias[size_t(3 + taps / 2)] = centre_logit;
+    bias[size_t(3 + taps)] = std::log(history_weight / (1.f - history_weight));
+    w.metadata["network"] = net.to_json();
+    w.metadata["provenance"] = w.metadata["provenance"] +
+                               "; then given a head blending its estimate with the history (" + std::to_string(kernel_size) + "x" +
+                                   std::to_string(kernel_size) + " kernel, history weight " +
+                                   std::to_string(history_weight) + " where trusted)";
+    return from_weights(std::move(w));
+}
+
+Model Model::without_history() const
+{
+    if (!m_features.history) SPECDEN_ERROR(source(), ": takes no history (features ", m_features.to_string(), ")");
+    const int in = m_features.channels(), history = in - 4;
+    Weights w = m_weights;
+    if (m_net.history_blend()) {
+        UNetDesc net = m_net;
+        net.history_kernel_size = 0;
+        net.out_channels = 3;
+        resize_head(w, 3);
+        w.metadata["network"] = net.to_json();
+    }
+    const auto layers = m_net.conv_layers(in), wider = m_net.conv_layers(in + 1);
+    for (size_t l = 0; l < layers.size(); ++l) {
+        if (wider[l].in_channels == layers[l].in_channels) continue;  // not fed by the input
+        const int a = layers[l].in_channels, prefix = a - in;
+        WeightTensor& t = w.tensors.at(layers[l].name + ".weight");
+        for (int o = 0; o < layers[l].out_channels; ++o)
+            for (int c = 0; c < 3; ++c) {
+                float* col = &t.values[(size_t(o) * a + prefix + c) * 9];
+                const float* his = &t.values[(size_t(o) * a + prefix + history + c) * 9];
+                for (int k = 0; k < 9; ++k) col[k] += his[k];
+            }
+    }
+    w.metadata["provenance"] = w.metadata["provenance"] + "; then its history's weights folded into colour's";
+    Features still = m_features;
+    still.history = false;
+    return from_weights(std::move(w)).with_features(still);
 }
 
 Model Model::with_features(const Features& features) const

@@ -39,6 +39,20 @@ public:
     /// trusted the history is the frame's own colour (plugin/steps/temporal.h), so there it
     /// computes what it did. Throws specden::Error for a model without history.
     Model with_history_blend(float alpha) const;
+    /// The still network this temporal model is where nothing follows (the history the
+    /// frame's own colour, trust 0, as a first frame or a still crop gives it): the
+    /// history's weights folded into colour's, the trust's dropped. Exact, since the
+    /// input layers are linear and the history is processed as colour is; a head that
+    /// blends the history gives its estimate there, which is what is kept. Throws
+    /// specden::Error for a model without history.
+    Model without_history() const;
+    /// This temporal model (features with history, a direct head) with the head that
+    /// blends its estimate with the history (history_blend.h): its 3 outputs kept as
+    /// the estimate, a k x k kernel on the history's own pixel and the blend weight
+    /// `history_weight` where the warp is trusted (their weights 0, their biases set),
+    /// so it starts as the training-free blend of its estimate. Throws specden::Error
+    /// for a model without history or whose head is not direct.
+    Model with_history_head(int kernel_size, float history_weight) const;
 
     const UNetDesc& net() const { return m_net; }
     const Features& features() const { return m_features; }

@@ -115,6 +115,15 @@ void UNetDesc::validate() const
         SPECDEN_ERROR("network \"", name, "\": output channel count ", out_channels);
     if (kernel_size < 0 || (kernel_size > 0 && (kernel_size % 2 == 0 || kernel_size > 15)))
         SPECDEN_ERROR("network \"", name, "\": kernel size ", kernel_size, ", expected 0 or an odd size up to 15");
+    if (history_kernel_size < 0 || (history_kernel_size > 0 && (history_kernel_size % 2 == 0 || history_kernel_size > 7)))
+        SPECDEN_ERROR("network \"", name, "\": history kernel size ", history_kernel_size,
+                      ", expected 0 or an odd size up to 7");
+    if (history_blend() && kernel_predicting())
+        SPECDEN_ERROR("network \"", name, "\": a kernel-predicting head cannot also blend the history");
+    if (history_blend() && out_channels != blend(1, 1).head_channels())
+        SPECDEN_ERROR("network \"", name, "\": a history-blending head with a ", history_kernel_size, "x",
+                      history_kernel_size, " kernel needs ", blend(1, 1).head_channels(), " output channels, not ",
+                      out_channels);
     if (kernel_predicting()) {
         // Tiles start at multiples of the U-Net's alignment; the coarsest scale's
         // box grid must be the image's.
@@ -149,6 +158,7 @@ std::string UNetDesc::to_json() const
            {"out_channels", out_channels}};
     // Only kernel-predicting networks carry the keys, so that every description
     // written before them reads back as the same text.
+    if (history_blend()) j["history_kernel"] = history_kernel_size;
     if (kernel_predicting()) {
         j["kernel_size"] = kernel_size;
         j["kernel_scales"] = kernel_scales;
@@ -217,6 +227,11 @@ UNetDesc UNetDesc::from_json(const std::string& text, const std::string& what)
             SPECDEN_ERROR(what, ": a kernel-predicting network trained for reconstruction ", v,
                           " (1: kernels averaging network-space colour, nearest upsampling); this build runs ",
                           kernel::reconstruction_version, " (linear radiance, bilinear upsampling): retrain it");
+    }
+    if (const Json* k = json_find(j, "history_kernel")) {
+        const uint64_t size = json_index(*k, what + " history_kernel");
+        if (size > 7) SPECDEN_ERROR(what, ": history kernel size ", size);
+        d.history_kernel_size = int(size);
     }
     d.validate();
     return d;

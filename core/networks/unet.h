@@ -3,6 +3,7 @@
 #pragma once
 
 #include "core/engine/conv.h"
+#include "core/networks/history_blend.h"
 #include "core/networks/kernel_reconstruction.h"
 
 #include <string>
@@ -36,6 +37,18 @@ struct UNetDesc {
     int kernel_chroma_size = 0;
     int kernel_chroma_scales = 0;
     bool kernel_predicting() const { return kernel_size > 0; }
+    /// The temporal head (history_blend.h): 0 for none; else the odd size k of the
+    /// history's kernel, and dec_conv0 predicts the estimate (3), k^2 logits and a blend
+    /// weight's logit (out_channels must be that count). Only with a history input.
+    int history_kernel_size = 0;
+    bool history_blend() const { return history_kernel_size > 0; }
+    history::BlendDesc blend(int height, int width) const
+    {
+        history::BlendDesc b;
+        b.kernel_size = history_kernel_size;
+        b.height = height, b.width = width;
+        return b;
+    }
     /// What the head means, for an image of height x width in `transfer`'s encoding.
     kernel::ReconstructionDesc reconstruction(int height, int width, TransferKind transfer) const
     {

@@ -86,6 +86,7 @@ TensorId UNetFilter::add_head(Network& net, TensorId input) const
 {
     const UNetDesc& d = m_model.net();
     const TensorId out = build_unet(net, d, input);
+    if (d.history_blend()) return net.add_history_blend(out, input, m_model.features().channels(), d.blend(0, 0));
     return d.kernel_predicting()
                ? net.add_kernel_reconstruction(out, input, d.reconstruction(0, 0, m_model.transfer()))
                : out;

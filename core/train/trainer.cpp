@@ -2,6 +2,7 @@
 #include "core/train/trainer.h"
 
 #include "core/util/error.h"
+#include "core/networks/history_blend.h"
 #include "core/networks/kernel_reconstruction.h"
 
 #include <algorithm>
@@ -155,6 +156,29 @@ StepResult Trainer::step()
         for (int n = 0; n < batch; ++n)
             kernel::reconstruct_backward(rd, states[size_t(n)], grad.data() + size_t(n) * 3 * plane,
                                          d_head.data() + size_t(n) * head);
+        m_net->backward(d_head);
+    } else if (net.history_blend()) {
+        // The head's estimate blended with the history the input carries (network
+        // space); the loss and the temporal term see the blend.
+        const history::BlendDesc bd = net.blend(s, s);
+        const int channels = m_initial.features().channels();
+        const size_t head = size_t(bd.head_channels()) * plane;
+        const std::vector<float> input = m_net->input_values(channels);
+        std::vector<float> image(size_t(batch) * 3 * plane), grad(image.size()), d_head(out.size());
+        std::vector<history::BlendState> states(static_cast<size_t>(batch));
+        auto history_of = [&](int n) { return input.data() + (size_t(n) * channels + size_t(channels - 4)) * plane; };
+        auto trust_of = [&](int n) { return input.data() + (size_t(n) * channels + size_t(channels - 1)) * plane; };
+#pragma omp parallel for schedule(dynamic, 1)
+        for (int n = 0; n < batch; ++n)
+            history::blend(bd, out.data() + size_t(n) * head, history_of(n), trust_of(n),
+                           image.data() + size_t(n) * 3 * plane, &states[size_t(n)]);
+        r.loss = loss_and_gradient(m_options.loss, image.data(), target.data(), batch, s, s, grad.data());
+        if (m_options.temporal_weight > 0) r.loss += temporal_term(crops, image, target, grad);
+#pragma omp parallel for schedule(dynamic, 1)
+        for (int n = 0; n < batch; ++n)
+            history::blend_backward(bd, out.data() + size_t(n) * head, history_of(n), trust_of(n),
+                                    states[size_t(n)], grad.data() + size_t(n) * 3 * plane,
+                                    d_head.data() + size_t(n) * head);
         m_net->backward(d_head);
     } else {
         std::vector<float> grad(out.size());

@@ -114,6 +114,9 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("--history-every N").dest("history_every").help("With --sequences: run the sequences again with the current weights every N steps (the history follows the network; keep --checkpoint-every a multiple of it for an exact resume)").defaultval(200);
     ap.arg("--still-model FILE").dest("still_model").help("With --sequences: the network a sequence's first frame runs (default: the shipped models/aio.safetensors)").defaultval("");
     ap.arg("--history-blend A").dest("history_blend").help("With --init and a history newly given: start the input layers on (1 - A) x colour + A x history (A in 0-1; 0: the history's weights start at 0)").defaultval(0.0f);
+    ap.arg("--history-holes P").dest("history_holes").help("With --sequences: the share of sequence crops with holes punched in their history (trust 0, the frame's own colour), so the network learns what an untrusted pixel beside trusted ones means (default 0)").defaultval(0.0f);
+    ap.arg("--history-kernel K").dest("history_kernel").help("For a temporal model with a direct head: give it the head that blends its estimate with the history through a KxK kernel and a per-pixel weight, both predicted (K odd, 1-7; 0: none)").defaultval(0);
+    ap.arg("--history-weight W").dest("history_weight").help("With --history-kernel: the history's blend weight where the warp is trusted, at the start (default 0.8, the training-free blend's)").defaultval(0.8f);
     ap.arg("--temporal-weight W").dest("temporal_weight").help("With --sequences: weight of the temporal term, the squared error of the output's change from the history against the target's change (default 1)").defaultval(1.0f);
     ap.arg("--val-scenes LIST").dest("val_scenes").help("Scene ids held out for validation, e.g. 1012-1015").defaultval("");
     ap.arg("--grey-scenes LIST").dest("grey_scenes").help("Scene ids whose target is made achromatic (R = G = B = Y of the reference): the dataset's grey scenes; \"\" for none").defaultval("2000-2999");
@@ -236,6 +239,13 @@ int run(int argc, const char** argv, core::train::Collective* processes)
                         1.0 - ap["history_blend"].get<float>(), double(ap["history_blend"].get<float>()));
         }
     }
+    if (ap["history_kernel"].get<int>() > 0 && !initial.net().history_blend()) {
+        initial = initial.with_history_head(ap["history_kernel"].get<int>(), ap["history_weight"].get<float>());
+        std::printf("specden-train: the head blends its estimate with the history (%dx%d kernel, weight %g where "
+                    "trusted at the start)\n",
+                    ap["history_kernel"].get<int>(), ap["history_kernel"].get<int>(),
+                    double(ap["history_weight"].get<float>()));
+    }
     if (ap["demodulate"].get<int>() && !initial.demodulates()) {
         // The flag is part of the model: it travels in the metadata of every
         // checkpoint and export, and inference follows it.
@@ -317,6 +327,8 @@ int run(int argc, const char** argv, core::train::Collective* processes)
         so.demodulate = initial.demodulates();
         so.compress_gamut = dopt.compress_gamut;
         so.seed = seed;
+        so.holes = ap["history_holes"].get<float>();
+        if (!(so.holes >= 0 && so.holes <= 1)) SPECDEN_ERROR("--history-holes ", so.holes, ": expected 0 to 1");
         seq_data = std::make_unique<SequenceDataset>(so);
         if (to.crop > seq_data->min_size())
             SPECDEN_ERROR("crop ", to.crop, " is larger than the smallest frame (", seq_data->min_size(), " px)");
@@ -327,8 +339,9 @@ int run(int argc, const char** argv, core::train::Collective* processes)
         still_model = core::Model::load(still.empty() ? find_shipped_model("aio") : still);
         to.temporal_weight = ap["temporal_weight"].get<float>();
         if (!(to.temporal_weight >= 0)) SPECDEN_ERROR("--temporal-weight ", to.temporal_weight, ": must be 0 or more");
-        data_names += OIIO::Strutil::fmt::format(" + {} sequences ({} frames, {:g} of the crops)",
-                                                 seq_data->sequence_count(), seq_data->frame_count(), fraction);
+        data_names += OIIO::Strutil::fmt::format(" + {} sequences ({} frames, {:g} of the crops{})",
+                                                 seq_data->sequence_count(), seq_data->frame_count(), fraction,
+                                                 so.holes > 0 ? OIIO::Strutil::fmt::format(", {:g} with holes in the history", so.holes) : std::string());
         loss_text += OIIO::Strutil::fmt::format(" + {:g} temporal L2", to.temporal_weight);
         std::printf("specden-train: %zu sequences, %zu frames from %s; first frames by %s\n",
                     seq_data->sequence_count(), seq_data->frame_count(), OIIO::Strutil::join(sequences, ", ").c_str(),
@@ -345,13 +358,8 @@ int run(int argc, const char** argv, core::train::Collective* processes)
                     seq_data->frame_count(), seconds);
         std::fflush(stdout);
     };
-    // Validation scores stills: the temporal network with no history is its still network.
-    auto for_validation = [&](const core::Model& m) {
-        if (!m.features().history) return m;
-        core::Features f = m.features();
-        f.history = false;
-        return m.with_features(f);
-    };
+    // Validation scores stills: the temporal network as it runs where nothing follows.
+    auto for_validation = [&](const core::Model& m) { return m.features().history ? m.without_history() : m; };
     std::printf("specden-train: %s compute, fp32 master weights", core::name_of(trainer.dtype()));
     if (ranks > 1) {
         size_t params = 0;

@@ -169,6 +169,31 @@ int SequenceDataset::min_size() const
     return s;
 }
 
+namespace {
+
+/// One to three ellipses, each 1/16 to 1/4 of the crop across, where the history is
+/// untrusted: trust 0, the frame's own colour (network space) in place of the history.
+void punch_holes(std::mt19937_64& rng, core::train::TrainCrop& crop)
+{
+    auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * double(rng() >> 11) * 0x1p-53; };
+    const int s = crop.size;
+    const int count = 1 + int(rng() % 3);
+    for (int k = 0; k < count; ++k) {
+        const double cx = uniform(0, s), cy = uniform(0, s);
+        const double rx = uniform(s / 32.0, s / 8.0), ry = uniform(s / 32.0, s / 8.0);
+        for (int y = std::max(0, int(cy - ry)); y < std::min(s, int(cy + ry) + 1); ++y)
+            for (int x = std::max(0, int(cx - rx)); x < std::min(s, int(cx + rx) + 1); ++x) {
+                const double u = (x + 0.5 - cx) / rx, v = (y + 0.5 - cy) / ry;
+                if (u * u + v * v > 1) continue;
+                const size_t p = size_t(y) * s + size_t(x);
+                crop.history_trust[p] = 0;
+                for (int c = 0; c < 3; ++c) crop.history[p * 3 + c] = crop.color[p * 3 + c];
+            }
+    }
+}
+
+}  // namespace
+
 double SequenceDataset::refresh(const core::Model& still, const core::Model& temporal, const Options& options)
 {
     const auto start = std::chrono::steady_clock::now();
@@ -236,6 +261,8 @@ void SequenceDataset::sample(int64_t step, int index, int size, core::train::Tra
     take(f.history, 3, crop.history, true, false);
     take(f.trust, 1, crop.history_trust, false, false);
     take(f.history.empty() ? std::vector<float>{} : f.previous_target, 3, crop.previous_target, true, false);
+    if (!crop.history.empty() && m_options.holes > 0 && double(rng() >> 11) * 0x1p-53 < m_options.holes)
+        punch_holes(rng, crop);
 }
 
 void MixedCropSource::sample(int64_t step, int index, int size, core::train::TrainCrop& crop) const

@@ -26,6 +26,11 @@ struct SequenceDatasetOptions {
     core::Features features = core::Features::all();
     bool demodulate = false;      ///< as DatasetOptions
     bool compress_gamut = false;  ///< as DatasetOptions
+    /// Share of sequence crops given holes in their history: a few ellipses where the
+    /// trust is 0 and the history is the frame's own colour, as a disocclusion leaves it.
+    /// Real disocclusions are thin and rare, too rare to teach the network what trust 0
+    /// beside trust 1 means.
+    double holes = 0;
     uint64_t seed = 1;
 };
 
@@ -48,7 +53,8 @@ public:
 
     /// A random crop of a random frame after the first of a random sequence, with its
     /// history, trust and the previous target warped here, augmented as Dataset's.
-    /// A frame whose history was dropped (a cut) gives a still crop.
+    /// A frame whose history was dropped (a cut) gives a still crop. With `holes`, some
+    /// crops have holes punched in their history (see SequenceDatasetOptions).
     void sample(int64_t step, int index, int size, core::train::TrainCrop& crop) const override;
 
 private:
