@@ -84,7 +84,8 @@ TEST_CASE("history blend: a history outside the estimate's neighbourhood is held
     for (size_t i = 0; i < 3 * plane; ++i) c.head[i] = 0.5f;  // a flat estimate: box 0.45-0.55
     for (size_t i = 0; i < 3 * plane; ++i) c.hist[i] = 2.f;   // the history of something else
     std::fill(c.trust.begin(), c.trust.end(), 1.f);
-    for (size_t p = 0; p < plane; ++p) c.head[(3 + taps) * plane + p] = 0.f;  // weight 1/2
+    for (size_t p = 0; p < plane; ++p) c.head[(3 + taps) * plane + p] = 1.f;  // 0.73, then
+    for (size_t p = 0; p < plane; ++p) c.head[(4 + taps) * plane + p] = -1.f;  // moved: 1/2
     const std::vector<float> out = c.run(c.head);
     for (float v : out) CHECK(v == doctest::Approx(0.5f + 0.5f * 0.05f).epsilon(1e-5));
 }
@@ -118,6 +119,22 @@ TEST_CASE("history blend: the head's gradient matches finite differences")
         ++checked;
     }
     CHECK(checked > 50);
+
+    // With the box binding, the blend logits' gradients (the offset's only where it moved).
+    c.d.tolerance = 0.f;
+    c.d.spread = 0.2f;
+    history::blend(c.d, c.head.data(), c.hist.data(), c.trust.data(), out.data(), &st);
+    history::blend_backward(c.d, c.head.data(), c.hist.data(), c.trust.data(), st, weights.data(), grad.data());
+    int moved = 0;
+    for (unsigned char m : st.moved) moved += m;
+    CHECK(moved > 5);
+    CHECK(moved < int(plane) - 5);
+    for (size_t i = (3 + 9) * plane; i < c.head.size(); ++i) {
+        std::vector<float> a = c.head, b = c.head;
+        const float eps = 1e-2f;
+        a[i] += eps, b[i] -= eps;
+        CHECK(grad[i] == doctest::Approx((loss(a) - loss(b)) / (2 * eps)).epsilon(2e-2).scale(2e-2));
+    }
 }
 
 TEST_CASE("history blend: a model given the head starts as the blend of the still network's estimate")
@@ -125,14 +142,14 @@ TEST_CASE("history blend: a model given the head starts as the blend of the stil
     const core::Model still = core::Model::load(model);
     core::Features f = still.features();
     f.history = true;
-    CHECK_THROWS_WITH_AS(still.with_history_head(3, 0.8f), doctest::Contains("takes no history"), Error);
+    CHECK_THROWS_WITH_AS(still.with_history_head(3, 0.6f, 0.5f), doctest::Contains("takes no history"), Error);
     const core::Model wide = still.with_features(f);
-    const core::Model temporal = wide.with_history_head(3, 0.8f);
+    const core::Model temporal = wide.with_history_head(3, 0.6f, 0.5f);
     CHECK(temporal.net().history_blend());
-    CHECK(temporal.net().out_channels == 3 + 9 + 1);
-    CHECK_THROWS_WITH_AS(temporal.with_history_head(3, 0.8f), doctest::Contains("replaces a direct one"), Error);
-    CHECK_THROWS_WITH_AS(wide.with_history_head(4, 0.8f), doctest::Contains("history kernel size 4"), Error);
-    CHECK_THROWS_WITH_AS(wide.with_history_head(3, 1.f), doctest::Contains("history weight"), Error);
+    CHECK(temporal.net().out_channels == 3 + 9 + 2);
+    CHECK_THROWS_WITH_AS(temporal.with_history_head(3, 0.6f, 0.5f), doctest::Contains("replaces a direct one"), Error);
+    CHECK_THROWS_WITH_AS(wide.with_history_head(4, 0.6f, 0.5f), doctest::Contains("history kernel size 4"), Error);
+    CHECK_THROWS_WITH_AS(wide.with_history_head(3, 0.6f, 1.f), doctest::Contains("history weight"), Error);
     // It saves and loads as what it is.
     const std::filesystem::path file = std::filesystem::temp_directory_path() / "specden_history_head.safetensors";
     temporal.weights().save(file.string());

@@ -78,7 +78,8 @@ TEST_CASE("temporal: accumulation blends a trusted history, keeps the frame wher
     CHECK(stats.clamped == 0);  // 5 % is inside the 10 % tolerance of a flat frame
     CHECK(out[0] == 1.f);
     CHECK(out[3] == 1.f);
-    CHECK(out[3 * 10] == doctest::Approx(0.2 * 1.0 + 0.8 * 1.05));
+    const float b = TemporalOptions{}.blend;
+    CHECK(out[3 * 10] == doctest::Approx(b * 1.0 + (1 - b) * 1.05));
 
     // A history far from the frame (a ghost) is clamped to the neighbourhood's box.
     std::fill(hist.begin(), hist.end(), 5.f);
@@ -92,7 +93,7 @@ TEST_CASE("temporal: accumulation blends a trusted history, keeps the frame wher
                          doctest::Contains("the history is 2x2, this frame 8x6"), Error);
 }
 
-TEST_CASE("temporal: on a still scene the frame-to-frame change of a residual falls to a fifth or less")
+TEST_CASE("temporal: on a still scene the frame-to-frame change of a residual falls to a quarter or less")
 {
     // Each frame's result = truth + its own residual (independent from frame to frame, 3 %
     // of the signal): per frame the picture shimmers by that residual; accumulated it must
@@ -124,7 +125,7 @@ TEST_CASE("temporal: on a still scene the frame-to-frame change of a residual fa
         state = out;
     }
     CAPTURE(flicker_temporal / flicker_plain);
-    CHECK(flicker_temporal < 0.2 * flicker_plain);  // measured 0.14
+    CHECK(flicker_temporal < 0.25 * flicker_plain);  // measured 0.21 (0.14 with 0.2 of this frame)
     CHECK(err_temporal < 0.5 * err_plain);
 }
 

@@ -13,7 +13,7 @@ HistoryBlendOp::HistoryBlendOp(const HistoryBlendOpDesc& desc) : Op(desc.name), 
     if (desc.head.channels < m_desc.blend.head_channels())
         SPECDEN_ERROR(name(), ": head ", desc.head.to_string(), " has fewer than the ", m_desc.blend.head_channels(),
                       " channels of an estimate, a ", desc.blend.kernel_size, "x", desc.blend.kernel_size,
-                      " history kernel and a blend weight");
+                      " history kernel and two blend logits");
     if (desc.input.height != desc.head.height || desc.input.width != desc.head.width || desc.input_channels < 7 ||
         desc.input.channels < desc.input_channels)
         SPECDEN_ERROR(name(), ": input ", desc.input.to_string(), " (", desc.input_channels,
@@ -34,9 +34,11 @@ void HistoryBlendOp::execute(Engine&)
     const history::BlendDesc& d = m_desc.blend;
     const size_t plane = size_t(d.height) * d.width;
     const std::vector<float> head = unpack_planar(m_srcs.at(0).desc, d.head_channels(), m_srcs.at(0).data);
-    const std::vector<float> input = unpack_planar(m_srcs.at(1).desc, m_desc.input_channels, m_srcs.at(1).data);
-    const float* history = input.data() + size_t(m_desc.input_channels - 4) * plane;
-    const float* trust = input.data() + size_t(m_desc.input_channels - 1) * plane;
+    // Only the history and its trust, the input's last 4 feature channels.
+    const std::vector<float> input =
+        unpack_planar(m_srcs.at(1).desc, m_desc.input_channels - 4, 4, m_srcs.at(1).data);
+    const float* history = input.data();
+    const float* trust = input.data() + 3 * plane;
     std::vector<float> out(3 * plane);
     history::blend(d, head.data(), history, trust, out.data());
     pack_planar(m_dst.desc, 3, out, m_dst.data);

@@ -117,40 +117,38 @@ TensorId Network::add_upsample(const std::string& name, TensorId src)
     return add_op(std::make_unique<Upsample>(UpsampleDesc{name, s.desc}, m_engine), {src}, info);
 }
 
+TensorId Network::add_colour_head(std::unique_ptr<Op> op, TensorId head, TensorId input, int support_px)
+{
+    const TensorInfo& h = m_tensors.at(head);
+    TensorInfo info;
+    info.segments = {3};
+    // A pixel reads the head and the input up to the head's support away.
+    info.reach_left_px = h.reach_left_px + support_px;
+    info.reach_right_px = h.reach_right_px + support_px;
+    return add_op(std::move(op), {head, input}, info);
+}
+
 TensorId Network::add_kernel_reconstruction(TensorId head, TensorId input,
                                             const kernel::ReconstructionDesc& reconstruction)
 {
-    const TensorInfo& h = m_tensors.at(head);
-    SPECDEN_CHECK(h.scale == 1);
+    SPECDEN_CHECK(m_tensors.at(head).scale == 1);
     KernelReconstructionDesc d;
-    d.head = h.desc;
+    d.head = m_tensors.at(head).desc;
     d.input = m_tensors.at(input).desc;
     d.reconstruction = reconstruction;
-    TensorInfo info;
-    info.segments = {3};
-    // A pixel reads the head and the colour up to the coarsest kernel's support away.
-    const int support = reconstruction.support_px();
-    info.reach_left_px = h.reach_left_px + support;
-    info.reach_right_px = h.reach_right_px + support;
-    return add_op(std::make_unique<KernelReconstruction>(d), {head, input}, info);
+    return add_colour_head(std::make_unique<KernelReconstruction>(d), head, input, reconstruction.support_px());
 }
 
 TensorId Network::add_history_blend(TensorId head, TensorId input, int input_channels,
                                     const history::BlendDesc& blend)
 {
-    const TensorInfo& h = m_tensors.at(head);
-    SPECDEN_CHECK(h.scale == 1);
+    SPECDEN_CHECK(m_tensors.at(head).scale == 1);
     HistoryBlendOpDesc d;
-    d.head = h.desc;
+    d.head = m_tensors.at(head).desc;
     d.input = m_tensors.at(input).desc;
     d.input_channels = input_channels;
     d.blend = blend;
-    TensorInfo info;
-    info.segments = {3};
-    const int support = blend.support_px();
-    info.reach_left_px = h.reach_left_px + support;
-    info.reach_right_px = h.reach_right_px + support;
-    return add_op(std::make_unique<HistoryBlendOp>(d), {head, input}, info);
+    return add_colour_head(std::make_unique<HistoryBlendOp>(d), head, input, blend.support_px());
 }
 
 TensorId Network::add_concat(TensorId a, TensorId b)

@@ -93,6 +93,9 @@ private:
     };
 
     TensorId add_op(std::unique_ptr<Op> op, std::vector<TensorId> srcs, TensorInfo dst);
+    /// A head op (sources {head, input}, 3 colour channels at full resolution) whose pixel
+    /// reads `support_px` around it.
+    TensorId add_colour_head(std::unique_ptr<Op> op, TensorId head, TensorId input, int support_px);
     void use(TensorId id, int op_index);
     size_t tensor_offset(TensorId id) const;
     // A block's guard belongs to it only while it is live: later blocks may reuse

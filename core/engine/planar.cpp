@@ -37,6 +37,12 @@ void pack_planar(const TensorDesc& t, int channels, const std::vector<float>& pl
 
 std::vector<float> unpack_planar(const TensorDesc& t, int channels, const void* blocked)
 {
+    return unpack_planar(t, 0, channels, blocked);
+}
+
+std::vector<float> unpack_planar(const TensorDesc& t, int first, int channels, const void* blocked)
+{
+    SPECDEN_CHECK(first >= 0 && first + channels <= t.channels);
     std::vector<float> planar(size_t(t.batch) * channels * t.height * t.width);
 #pragma omp parallel for collapse(2) schedule(static)
     for (int n = 0; n < t.batch; ++n)
@@ -44,7 +50,7 @@ std::vector<float> unpack_planar(const TensorDesc& t, int channels, const void* 
             for (int y = 0; y < t.height; ++y)
                 for (int x = 0; x < t.width; ++x)
                     planar[((size_t(n) * channels + c) * t.height + y) * t.width + x] =
-                        load(t, blocked, t.offset(c, y, x, n));
+                        load(t, blocked, t.offset(first + c, y, x, n));
     return planar;
 }
 

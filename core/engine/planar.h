@@ -20,5 +20,7 @@ void store(const TensorDesc& t, void* p, size_t i, float v);
 void pack_planar(const TensorDesc& t, int channels, const std::vector<float>& planar, void* blocked);
 /// The first `channels` channels of every image of `t`, planar.
 std::vector<float> unpack_planar(const TensorDesc& t, int channels, const void* blocked);
+/// Channels `first` to `first + channels - 1` of every image of `t`, planar.
+std::vector<float> unpack_planar(const TensorDesc& t, int first, int channels, const void* blocked);
 
 }  // namespace specden::core

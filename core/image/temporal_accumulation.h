@@ -12,9 +12,13 @@
 namespace specden::core {
 
 struct TemporalOptions {
-    /// Weight of this frame's own result where the history is trusted. 0.2 averages about
-    /// nine frames: the residual's frame-to-frame change falls to about a tenth.
-    float blend = 0.2f;
+    /// Weight of this frame's own result where the history is trusted: 0.4 averages about
+    /// four frames. On the validation sequence with a moving object 0.4 took the error from
+    /// 16.73 (0.2) to 15.23, below the per-frame result's 16.11, and flicker from 19.61 to
+    /// 17.52; on the camera path 0.2-0.5 measure alike (19.5-19.7, flicker 18.7-19.5). A
+    /// history followed by the camera's motion alone misses what moves by itself, and more
+    /// of it only carries that along.
+    float blend = 0.4f;
     /// The same where the box had to move the history (any channel): a history outside it
     /// is a sign the warp missed something (a moving object), so this frame takes over
     /// faster there. On the validation sequence with a moving object this brought the error

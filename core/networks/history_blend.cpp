@@ -25,18 +25,19 @@ void blend(const BlendDesc& d, const float* head, const float* history, const fl
     const float* estimate = head;
     const float* logits = head + 3 * plane;
     const float* b = head + size_t(3 + taps) * plane;
+    const float* b_moved = b + plane;
     st.weights.resize(size_t(taps) * plane);
     st.filtered.resize(3 * plane);
     st.kept.resize(3 * plane);
     st.sig.resize(plane);
     st.inside.resize(3 * plane);
+    st.moved.resize(plane);
     kernel::apply(logits, d.kernel_size, history, {3, h, w}, st.filtered.data(), st.weights.data());
+#pragma omp parallel for schedule(static)
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const size_t p = size_t(y) * w + x;
-            const float t = std::clamp(trust[p], 0.f, 1.f);
-            st.sig[p] = sigmoid(b[p]);
-            const float a = st.sig[p] * t;
+            bool moved = false;
             for (int c = 0; c < 3; ++c) {
                 const float* e = estimate + size_t(c) * plane;
                 // The box of the estimate's 3x3 neighbourhood (edges take the pixels there are).
@@ -58,7 +59,15 @@ void blend(const BlendDesc& d, const float* head, const float* history, const fl
                 const float kept = std::isfinite(hf) ? std::min(std::max(hf, lo), hi) : e[p];
                 st.kept[i] = kept;
                 st.inside[i] = kept == hf;
-                out[i] = e[p] + a * (kept - e[p]);
+                moved |= kept != hf;
+            }
+            st.moved[p] = moved;
+            const float t = std::clamp(trust[p], 0.f, 1.f);
+            st.sig[p] = sigmoid(b[p] + (moved ? b_moved[p] : 0.f));
+            const float a = st.sig[p] * t;
+            for (int c = 0; c < 3; ++c) {
+                const size_t i = size_t(c) * plane + p;
+                out[i] = estimate[i] + a * (st.kept[i] - estimate[i]);
             }
         }
 }
@@ -72,6 +81,7 @@ void blend_backward(const BlendDesc& d, const float* head, const float* history,
     float* d_estimate = d_head;
     float* d_logits = d_head + 3 * plane;
     float* d_b = d_head + size_t(3 + taps) * plane;
+    float* d_b_moved = d_b + plane;
     std::vector<float> d_filtered(3 * plane);
     for (size_t p = 0; p < plane; ++p) {
         const float t = std::clamp(trust[p], 0.f, 1.f), s = st.sig[p], a = s * t;
@@ -83,6 +93,7 @@ void blend_backward(const BlendDesc& d, const float* head, const float* history,
             d_filtered[i] = st.inside[i] ? a * d_out[i] : 0.f;
         }
         d_b[p] = db * t * s * (1 - s);
+        d_b_moved[p] = st.moved[p] ? d_b[p] : 0.f;
     }
     kernel::apply_backward(st.weights.data(), d.kernel_size, history, {3, h, w}, d_filtered.data(), d_logits,
                            nullptr);

@@ -3,13 +3,17 @@
 // (the previous output warped here) through a kernel and a weight the network
 // predicts per pixel (after Vogels et al. 2018's temporal kernel predictor).
 //
-// The head's planes: the estimate d (3), the k*k logits of the history's kernel, and
-// the blend weight's logit b. Per pixel:
+// The head's planes: the estimate d (3), the k*k logits of the history's kernel, the
+// blend weight's logit b, and its offset b_moved where the clamp moved the history. Per
+// pixel:
 //   hf  = softmax(logits)-weighted mean of the history's k x k neighbourhood
 //   hc  = hf clamped to the box of d's 3x3 neighbourhood (mean +- spread sd +
 //         tolerance |mean|, widened to hold d itself), as the training-free blend does
-//   a   = sigmoid(b) * trust
+//   a   = sigmoid(b + (hc != hf ? b_moved : 0)) * trust
 //   out = d + a (hc - d)
+// The offset is the blend's second rule, learnt: a history the box had to move is a sign
+// the warp missed something (an object that moves by itself, which the camera's motion
+// does not follow), and how far to trust it then is the network's to say, per pixel.
 // So where the warp is not trusted the result is the estimate itself, whatever the
 // network learnt: a disocclusion cannot take the history's colour by construction,
 // which a history read only as an input could (it darkened every disocclusion). And
@@ -35,7 +39,7 @@ struct BlendDesc {
     float spread = 0.5f;
     float tolerance = 0.1f;
 
-    int head_channels() const { return 3 + kernel_size * kernel_size + 1; }
+    int head_channels() const { return 3 + kernel_size * kernel_size + 2; }
     /// How far a pixel's result reads around it: the kernel's radius, or the box's.
     int support_px() const { return std::max(kernel::radius(kernel_size), 1); }
 };
@@ -45,7 +49,8 @@ struct BlendState {
     std::vector<float> weights;  ///< the kernel's softmax weights, k*k planes
     std::vector<float> filtered; ///< hf, 3 planes
     std::vector<float> kept;     ///< hc, 3 planes
-    std::vector<float> sig;      ///< sigmoid(b), 1 plane
+    std::vector<float> sig;      ///< the blend weight before the trust, 1 plane
+    std::vector<unsigned char> moved;   ///< per pixel: the clamp moved the history
     std::vector<unsigned char> inside;  ///< per value of hf: not moved by the clamp
 };
 

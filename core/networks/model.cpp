@@ -133,14 +133,15 @@ void resize_head(Weights& w, int out)
 
 }  // namespace
 
-Model Model::with_history_head(int kernel_size, float history_weight) const
+Model Model::with_history_head(int kernel_size, float history_weight, float moved_weight) const
 {
     if (!m_features.history) SPECDEN_ERROR(source(), ": takes no history (features ", m_features.to_string(), ")");
     if (m_net.kernel_predicting() || m_net.history_blend() || m_net.out_channels != 3)
         SPECDEN_ERROR(source(), ": a history-blending head replaces a direct one (3 outputs); network \"",
                       m_net.name, "\" has ", m_net.out_channels);
-    if (!(history_weight > 0.f && history_weight < 1.f))
-        SPECDEN_ERROR("history weight ", history_weight, ": expected between 0 and 1");
+    for (float v : {history_weight, moved_weight})
+        if (!(v > 0.f && v < 1.f)) SPECDEN_ERROR("history weight ", v, ": expected between 0 and 1");
+    auto logit = [](float v) { return std::log(v / (1.f - v)); };
     UNetDesc net = m_net;
     net.history_kernel_size = kernel_size;
     net.out_channels = net.blend(1, 1).head_channels();
@@ -153,12 +154,14 @@ Model Model::with_history_head(int kernel_size, float history_weight) const
     const int taps = kernel_size * kernel_size;
     std::vector<float>& bias = w.tensors.at("dec_conv0.bias").values;
     bias[size_t(3 + taps / 2)] = centre_logit;
-    bias[size_t(3 + taps)] = std::log(history_weight / (1.f - history_weight));
+    bias[size_t(3 + taps)] = logit(history_weight);
+    bias[size_t(3 + taps + 1)] = logit(moved_weight) - logit(history_weight);
     w.metadata["network"] = net.to_json();
     w.metadata["provenance"] = w.metadata["provenance"] +
                                "; then given a head blending its estimate with the history (" + std::to_string(kernel_size) + "x" +
                                    std::to_string(kernel_size) + " kernel, history weight " +
-                                   std::to_string(history_weight) + " where trusted)";
+                                   std::to_string(history_weight) + " where trusted, " + std::to_string(moved_weight) +
+                                   " where the clamp moved it)";
     return from_weights(std::move(w));
 }
 

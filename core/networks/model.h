@@ -48,11 +48,12 @@ public:
     Model without_history() const;
     /// This temporal model (features with history, a direct head) with the head that
     /// blends its estimate with the history (history_blend.h): its 3 outputs kept as
-    /// the estimate, a k x k kernel on the history's own pixel and the blend weight
-    /// `history_weight` where the warp is trusted (their weights 0, their biases set),
-    /// so it starts as the training-free blend of its estimate. Throws specden::Error
-    /// for a model without history or whose head is not direct.
-    Model with_history_head(int kernel_size, float history_weight) const;
+    /// the estimate, a k x k kernel on the history's own pixel, the history's blend weight
+    /// `history_weight` where the warp is trusted and `moved_weight` where the clamp moved
+    /// the history (their weights 0, their biases set), so it starts as the training-free
+    /// blend of its estimate. Throws specden::Error for a model without history or whose
+    /// head is not direct, or weights outside (0, 1).
+    Model with_history_head(int kernel_size, float history_weight, float moved_weight) const;
 
     const UNetDesc& net() const { return m_net; }
     const Features& features() const { return m_features; }

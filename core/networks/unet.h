@@ -39,7 +39,8 @@ struct UNetDesc {
     bool kernel_predicting() const { return kernel_size > 0; }
     /// The temporal head (history_blend.h): 0 for none; else the odd size k of the
     /// history's kernel, and dec_conv0 predicts the estimate (3), k^2 logits and a blend
-    /// weight's logit (out_channels must be that count). Only with a history input.
+    /// weight's logit and its offset where the clamp moved the history (out_channels must be
+    /// that count). Only with a history input.
     int history_kernel_size = 0;
     bool history_blend() const { return history_kernel_size > 0; }
     history::BlendDesc blend(int height, int width) const

@@ -116,7 +116,8 @@ int run(int argc, const char** argv, core::train::Collective* processes)
     ap.arg("--history-blend A").dest("history_blend").help("With --init and a history newly given: start the input layers on (1 - A) x colour + A x history (A in 0-1; 0: the history's weights start at 0)").defaultval(0.0f);
     ap.arg("--history-holes P").dest("history_holes").help("With --sequences: the share of sequence crops with holes punched in their history (trust 0, the frame's own colour), so the network learns what an untrusted pixel beside trusted ones means (default 0)").defaultval(0.0f);
     ap.arg("--history-kernel K").dest("history_kernel").help("For a temporal model with a direct head: give it the head that blends its estimate with the history through a KxK kernel and a per-pixel weight, both predicted (K odd, 1-7; 0: none)").defaultval(0);
-    ap.arg("--history-weight W").dest("history_weight").help("With --history-kernel: the history's blend weight where the warp is trusted, at the start (default 0.8, the training-free blend's)").defaultval(0.8f);
+    ap.arg("--history-weight W").dest("history_weight").help("With --history-kernel: the history's blend weight where the warp is trusted, at the start (default 0.6, the training-free blend's)").defaultval(0.6f);
+    ap.arg("--history-moved-weight W").dest("history_moved_weight").help("With --history-kernel: the same where the clamp moved the history (default 0.5, the training-free blend's)").defaultval(0.5f);
     ap.arg("--temporal-weight W").dest("temporal_weight").help("With --sequences: weight of the temporal term, the squared error of the output's change from the history against the target's change (default 1)").defaultval(1.0f);
     ap.arg("--val-scenes LIST").dest("val_scenes").help("Scene ids held out for validation, e.g. 1012-1015").defaultval("");
     ap.arg("--grey-scenes LIST").dest("grey_scenes").help("Scene ids whose target is made achromatic (R = G = B = Y of the reference): the dataset's grey scenes; \"\" for none").defaultval("2000-2999");
@@ -240,11 +241,12 @@ int run(int argc, const char** argv, core::train::Collective* processes)
         }
     }
     if (ap["history_kernel"].get<int>() > 0 && !initial.net().history_blend()) {
-        initial = initial.with_history_head(ap["history_kernel"].get<int>(), ap["history_weight"].get<float>());
+        initial = initial.with_history_head(ap["history_kernel"].get<int>(), ap["history_weight"].get<float>(),
+                                            ap["history_moved_weight"].get<float>());
         std::printf("specden-train: the head blends its estimate with the history (%dx%d kernel, weight %g where "
-                    "trusted at the start)\n",
+                    "trusted, %g where the clamp moved it, at the start)\n",
                     ap["history_kernel"].get<int>(), ap["history_kernel"].get<int>(),
-                    double(ap["history_weight"].get<float>()));
+                    double(ap["history_weight"].get<float>()), double(ap["history_moved_weight"].get<float>()));
     }
     if (ap["demodulate"].get<int>() && !initial.demodulates()) {
         // The flag is part of the model: it travels in the metadata of every
